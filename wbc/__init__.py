@@ -1,0 +1,1 @@
+"""lunarsweep: wbc."""
