@@ -1,0 +1,182 @@
+"""Rover footprint collision checking against the site.
+
+The rover footprint is the rectangle ``robot.footprint = [length, width]``
+centred on the base origin and rotated by the base yaw. A pose is *free* when
+
+- all four footprint corners lie inside ``site.bounds`` (closed box), and
+- the footprint (a closed set) intersects no keep-out polygon and no panel
+  ground footprint (:attr:`planner.field.Panel.footprint`).
+
+Touching counts as a collision (closed sets on both sides), so a pose this
+module calls free is free under any reading of "overlaps". An optional
+``margin`` [m] grows the rectangle by ``margin`` on every side and shrinks the
+bounds by the same amount, for checkers that recompute corners with other
+rounding.
+
+The obstacles live in a shapely :class:`~shapely.STRtree`; queries are
+vectorised over poses (GEOS does the work), so the cost per pose does not
+grow with the number of panels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+from planner.field import Scenario
+
+# Corner signs in the base frame, counter-clockwise: (+x+y) (-x+y) (-x-y) (+x-y).
+_CORNER_SIGNS = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+
+
+class FootprintChecker:
+    """Vectorised rover-footprint validity checks for one scenario.
+
+    Args:
+        scenario: the site (bounds, keep-outs), its panels and the robot
+            (``robot.footprint`` = ``(length, width)`` [m]).
+        margin: extra clearance [m] on every side of the footprint, also kept
+            from the bounds. ``0`` checks the exact footprint.
+    """
+
+    def __init__(self, scenario: Scenario, margin: float = 0.0) -> None:
+        if not (math.isfinite(margin) and margin >= 0.0):
+            raise ValueError(f"margin must be a finite number >= 0 [m], got {margin!r}")
+        length, width = (float(v) for v in scenario.robot.footprint)
+        self.margin = float(margin)  # [m]
+        self.half_length = 0.5 * length + self.margin  # [m]
+        self.half_width = 0.5 * width + self.margin  # [m]
+        (xmin, xmax), (ymin, ymax) = scenario.site.bounds
+        self.bounds = ((float(xmin), float(xmax)), (float(ymin), float(ymax)))  # [m]
+        names: list[str] = []
+        geoms: list[shapely.Geometry] = []
+        for k in scenario.site.keep_out:
+            geoms.append(shapely.make_valid(shapely.Polygon(np.asarray(k.polygon, dtype=float))))
+            names.append(f"keep-out {k.name}")
+        for p in scenario.panels:
+            fp = np.asarray(p.footprint, dtype=float)
+            if len(fp) >= 3:
+                g = shapely.Polygon(fp)
+            elif len(fp) == 2:
+                g = shapely.LineString(fp)
+            else:
+                g = shapely.Point(fp[0])
+            geoms.append(g)
+            names.append(f"panel {p.id}")
+        self.obstacle_names: tuple[str, ...] = tuple(names)
+        self.obstacles = np.array(geoms, dtype=object)
+        shapely.prepare(self.obstacles)
+        self._tree = shapely.STRtree(self.obstacles) if geoms else None
+
+    # ------------------------------------------------------------------ geometry
+    def corners(self, poses: np.ndarray) -> np.ndarray:
+        """Footprint corners (N, 4, 2) [m] of base poses (N, 3) ``[x, y, yaw]``, counter-clockwise."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+        lx = _CORNER_SIGNS[:, 0] * self.half_length  # (4,)
+        ly = _CORNER_SIGNS[:, 1] * self.half_width
+        x = poses[:, 0:1] + c[:, None] * lx - s[:, None] * ly
+        y = poses[:, 1:2] + s[:, None] * lx + c[:, None] * ly
+        return np.stack([x, y], axis=-1)
+
+    def footprints(self, poses: np.ndarray) -> np.ndarray:
+        """Shapely polygons (N,) of the (margin-grown) footprints."""
+        return shapely.polygons(self.corners(poses))
+
+    # ------------------------------------------------------------------ checks
+    def in_bounds(self, poses: np.ndarray) -> np.ndarray:
+        """(N,) bool: all four corners inside ``site.bounds`` (closed box, shrunk by ``margin``)."""
+        cr = self.corners(poses)
+        (xmin, xmax), (ymin, ymax) = self.bounds
+        m = self.margin
+        x, y = cr[..., 0], cr[..., 1]
+        inside = (x >= xmin + m) & (x <= xmax - m) & (y >= ymin + m) & (y <= ymax - m)
+        return inside.all(axis=1)
+
+    def hits(self, poses: np.ndarray) -> np.ndarray:
+        """(N,) bool: the footprint intersects (or touches) at least one obstacle."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        out = np.zeros(len(poses), dtype=bool)
+        if self._tree is None or len(poses) == 0:
+            return out
+        pairs = self._tree.query(self.footprints(poses), predicate="intersects")
+        out[pairs[0]] = True
+        return out
+
+    def free(self, poses: np.ndarray) -> np.ndarray:
+        """(N,) bool: footprint inside the bounds and clear of every keep-out and panel footprint.
+
+        Args:
+            poses: base poses (N, 3) ``[x, y, yaw]`` [m, m, rad]; non-finite poses are not free.
+        """
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        if poses.ndim != 2 or poses.shape[1] != 3:
+            raise ValueError(f"poses must have shape (N, 3) [x, y, yaw], got {poses.shape}")
+        ok = np.isfinite(poses).all(axis=1)
+        ok &= self.in_bounds(np.where(ok[:, None], poses, 0.0))
+        idx = np.flatnonzero(ok)
+        if len(idx):
+            ok[idx] = ~self.hits(poses[idx])
+        return ok
+
+    def free_one(self, x: float, y: float, yaw: float) -> bool:
+        """Scalar :meth:`free` for one pose (used as an OMPL validity checker)."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        hl, hw = self.half_length, self.half_width
+        (xmin, xmax), (ymin, ymax) = self.bounds
+        m = self.margin
+        pts = []
+        for sx, sy in ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)):
+            px = x + c * sx * hl - s * sy * hw
+            py = y + s * sx * hl + c * sy * hw
+            if not (xmin + m <= px <= xmax - m and ymin + m <= py <= ymax - m):
+                return False  # also catches NaN
+            pts.append((px, py))
+        if self._tree is None:
+            return True
+        hit = self._tree.query(shapely.Polygon(pts), predicate="intersects")
+        return len(hit) == 0
+
+    def colliding(self, pose: np.ndarray) -> list[str]:
+        """Names of what one pose collides with (``"bounds"``, ``"keep-out NAME"``, ``"panel ID"``)."""
+        pose = np.asarray(pose, dtype=float).reshape(1, 3)
+        out = [] if self.in_bounds(pose)[0] else ["bounds"]
+        if self._tree is not None:
+            hit = self._tree.query(self.footprints(pose)[0], predicate="intersects")
+            out += [self.obstacle_names[i] for i in sorted(int(h) for h in hit)]
+        return out
+
+    def clearance(self, poses: np.ndarray) -> np.ndarray:
+        """(N,) distance [m] from the (margin-grown) footprint to the nearest obstacle or bounds edge.
+
+        ``0`` for poses that are not free. Obstacles farther than the bounds
+        edge do not matter: the result is the minimum of both distances.
+        """
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        ok = self.free(poses)
+        out = np.zeros(len(poses))
+        idx = np.flatnonzero(ok)
+        if not len(idx):
+            return out
+        cr = self.corners(poses[idx])
+        (xmin, xmax), (ymin, ymax) = self.bounds
+        m = self.margin
+        d_bounds = np.minimum.reduce(
+            [
+                cr[..., 0].min(axis=1) - (xmin + m),
+                (xmax - m) - cr[..., 0].max(axis=1),
+                cr[..., 1].min(axis=1) - (ymin + m),
+                (ymax - m) - cr[..., 1].max(axis=1),
+            ]
+        )
+        d = d_bounds
+        if self._tree is not None:
+            geoms = shapely.polygons(cr)
+            (qi, _), dist = self._tree.query_nearest(geoms, return_distance=True, all_matches=False)
+            d_obs = np.full(len(idx), np.inf)
+            np.minimum.at(d_obs, qi, dist)
+            d = np.minimum(d_bounds, d_obs)
+        out[idx] = d
+        return out
