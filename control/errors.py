@@ -10,3 +10,10 @@ class InputError(LunarsweepError):
 
     The CLI prints ``str(error)`` (one line per problem) and exits with 2.
     """
+
+
+class ControlError(LunarsweepError, ValueError):
+    """A control-law argument or setting that cannot work (non-positive stiffness, unstable rate, ...).
+
+    Also a :class:`ValueError`, so callers that validate numbers generically catch it.
+    """
