@@ -1,11 +1,126 @@
-"""The ``lunarsweep`` command line (placeholder until the subcommands land)."""
+"""The ``lunarsweep`` command line (``python -m planner`` is the same program).
+
+Subcommands are verbs; each has one ``_add_<verb>`` function that declares its
+arguments and one ``_cmd_<verb>(args) -> int`` that runs it. :func:`main`
+turns deliberate errors into exit codes: :class:`InputError` (bad input) → 2
+with its lines on stderr, any other :class:`LunarsweepError` (e.g. a plan that
+cannot be made) → 1 with a one-line message on stderr. Results go to stdout,
+progress and errors to stderr.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable
+
+from control.errors import InputError, LunarsweepError
+
+EXIT_OK = 0
+EXIT_FAILED = 1  # the input was fine but the job could not be done
+EXIT_BAD_INPUT = 2
+
+
+def _print(text: str, stream=None) -> None:
+    """Print, falling back to ASCII where the terminal cannot encode a character (e.g. ``m²``)."""
+    stream = stream or sys.stdout
+    try:
+        print(text, file=stream)
+    except UnicodeEncodeError:
+        print(text.replace("²", "^2").encode("ascii", "replace").decode("ascii"), file=stream)
+
+
+# --------------------------------------------------------------------------- validate
+
+
+def _add_validate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "validate",
+        help="check scenario files against the format and report problems",
+        description="Check scenario files (spec/scenario.md). Prints 'ok: NAME (N panels, face area A m²)' "
+        "per valid file; for an invalid file prints every problem as FILE:LINE: KEY.PATH: message on "
+        "stderr. Exit 0 when all files are valid, 2 otherwise.",
+        epilog="example: lunarsweep validate scenarios/*.yaml",
+    )
+    p.add_argument(
+        "files",
+        nargs="+",
+        metavar="FILE",
+        help="scenario YAML file(s), e.g. scenarios/vsat_pair.yaml",
+    )
+    p.set_defaults(func=_cmd_validate)
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from planner.scenario import load_scenario  # noqa: PLC0415 (keeps `--help` fast)
+
+    status = EXIT_OK
+    for file in args.files:
+        try:
+            scenario = load_scenario(file)
+        except InputError as exc:
+            _print(str(exc), sys.stderr)
+            status = EXIT_BAD_INPUT
+            continue
+        _print(f"ok: {scenario.name} ({len(scenario.panels)} panels, face area {scenario.face_area:.2f} m²)")
+    return status
+
+
+# --------------------------------------------------------------------------- parser and main
+
+#: one entry per subcommand, in the order ``--help`` lists them. Add new verbs here.
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_add_validate]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every subcommand."""
+    from planner import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="lunarsweep",
+        description="Plan and simulate the cleaning of lunar solar-array fields by a long-reach boom rover.",
+        epilog="example: lunarsweep validate scenarios/vsat_pair.yaml",
+    )
+    parser.add_argument(
+        "--version",
+        action="version",
+        version=f"lunarsweep {__version__}",
+        help="print the version and exit, e.g. lunarsweep --version",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for add in SUBCOMMANDS:
+        add(sub)
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="lunarsweep")
-    parser.parse_args(argv)
-    return 0
+    """Run the program; returns the exit code (0 ok, 1 could not be done, 2 bad input).
+
+    Args:
+        argv: arguments without the program name; ``None`` reads ``sys.argv[1:]``.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    if not argv:
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version (0) or a usage error (2)
+        code = exc.code
+        return code if isinstance(code, int) else (EXIT_OK if code is None else EXIT_BAD_INPUT)
+    if getattr(args, "func", None) is None:
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return int(args.func(args))
+    except InputError as exc:
+        _print(str(exc), sys.stderr)
+        return EXIT_BAD_INPUT
+    except LunarsweepError as exc:
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        _print(f"lunarsweep {args.command}: error: {message}", sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        _print("lunarsweep: interrupted", sys.stderr)
+        return 130
