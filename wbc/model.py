@@ -1,0 +1,264 @@
+r"""Pinocchio model of the rover: differential-drive base and RRP boom.
+
+Kinematic tree (every placement in the parent joint frame):
+
+* ``base_planar``: planar joint (``x``, ``y``, heading ``θ``) on flat ground,
+  body ``base`` with ``robot.mass`` at ``robot.com``;
+* ``boom_yaw``: revolute about base ``z`` at ``robot.mount`` (body: massless);
+* ``boom_pitch``: revolute about ``-y`` of the yaw frame, so that a positive
+  angle is an elevation above the horizontal (a rotation about ``+y`` would
+  lower the boom's ``x`` axis); body ``boom``: the deployed boom of mass
+  ``linear_density * ext`` with its CoM at ``ext / 2`` along the boom axis
+  ``x`` (a slender rod);
+* ``boom_ext``: prismatic along the boom axis; body ``tip``: ``tip_mass`` at
+  the pad contact point.
+
+Frames ``base``, ``pivot`` (yaw/pitch axes intersection) and ``pad``
+(contact point, ``ext`` from the pivot).
+
+Pinocchio's inertias are constants, but the deployed boom's mass grows with
+the extension. :class:`RobotModel` rewrites the ``boom`` inertia for the
+current extension at every update, and :class:`RobotState` adds the
+mass-growth term that ``pinocchio.jacobianCenterOfMass`` cannot see:
+
+.. math::
+    \frac{\partial c}{\partial e} = \underbrace{\frac{m_t\,d}{M}}_{\text{Pinocchio}}
+        + \underbrace{\frac{\rho\,(p_{pad} - c)}{M}}_{\text{mass growth}}
+
+with ``d`` the boom direction, ``ρ`` the linear density, ``M`` the total mass
+(derivation: ``Σ m_i x_i`` gains ``ρ p_pad de`` and ``M`` gains ``ρ de``).
+
+Velocity convention of the whole-body controller: ``q̇ = [v, ω, yaw_rate,
+pitch_rate, ext_rate]`` with ``v`` the forward speed and ``ω`` the heading
+rate of the base (a differential drive has no sideways velocity). The
+Pinocchio velocity is ``[v_x, v_y, ω, ...]`` in the base frame; the selection
+``v_x = v, v_y = 0`` maps one to the other.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from control.errors import LunarsweepError
+from wbc.params import RobotParams
+
+#: indices of the 5 whole-body velocities inside Pinocchio's ``nv = 6`` velocity.
+QDOT_COLUMNS = (0, 2, 3, 4, 5)
+#: names of the 5 whole-body velocities, in order.
+QDOT_NAMES = ("v", "omega", "yaw_rate", "pitch_rate", "ext_rate")
+#: name of each joint of the model, in order.
+JOINT_NAMES = ("base_planar", "boom_yaw", "boom_pitch", "boom_ext")
+#: the pitch axis in the yaw frame: positive pitch raises the boom.
+PITCH_AXIS = np.array([0.0, -1.0, 0.0])
+
+
+class ModelError(LunarsweepError):
+    """The robot model cannot be built or evaluated with the values given."""
+
+
+def base_inertia(robot: RobotParams) -> pin.Inertia:
+    """Rover body inertia: ``robot.mass`` at ``robot.com``, a uniform box of the
+    footprint's length and width and twice the CoM height (an assumption; only
+    the mass and CoM matter to the statics)."""
+    length, width = robot.footprint
+    height = max(2.0 * robot.com[2], 1e-3)
+    m = robot.mass
+    inertia = np.diag(
+        [
+            m * (width**2 + height**2) / 12.0,
+            m * (length**2 + height**2) / 12.0,
+            m * (length**2 + width**2) / 12.0,
+        ]
+    )
+    return pin.Inertia(m, np.asarray(robot.com, dtype=float), inertia)
+
+
+def boom_inertia(robot: RobotParams, ext: float) -> pin.Inertia:
+    r"""Deployed boom at extension ``ext`` [m]: mass ``ρ e``, CoM ``e/2`` on the boom
+    axis, slender rod ``I = m e² / 12`` about the two axes normal to it."""
+    m = robot.linear_density * ext  # [kg]
+    i_perp = m * ext**2 / 12.0  # [kg m^2]
+    return pin.Inertia(m, np.array([0.5 * ext, 0.0, 0.0]), np.diag([0.0, i_perp, i_perp]))
+
+
+def tip_inertia(robot: RobotParams) -> pin.Inertia:
+    """Wrist, sensor and pad: a point mass ``robot.tip_mass`` at the pad."""
+    return pin.Inertia(robot.tip_mass, np.zeros(3), np.zeros((3, 3)))
+
+
+def build_model(robot: RobotParams, gravity: float, ext: float | None = None) -> pin.Model:
+    """The Pinocchio model, its ``boom`` inertia set for extension ``ext``.
+
+    Args:
+        robot: robot settings.
+        gravity: site gravity [m/s^2] (positive; acts along ``-z``).
+        ext: extension the boom inertia is built for [m]; default: the
+            lower extension limit (stowed).
+    """
+    if not (math.isfinite(gravity) and gravity > 0.0):
+        raise ModelError(f"gravity must be a positive finite number [m/s^2], got {gravity!r}")
+    if ext is None:
+        ext = robot.extension_limits[0]
+    model = pin.Model()
+    model.name = "lunarsweep_rover"
+    model.gravity.linear = np.array([0.0, 0.0, -gravity])
+
+    j_base = model.addJoint(0, pin.JointModelPlanar(), pin.SE3.Identity(), "base_planar")
+    model.appendBodyToJoint(j_base, base_inertia(robot), pin.SE3.Identity())
+    f_base = model.addBodyFrame("base", j_base, pin.SE3.Identity(), 0)
+
+    mount = pin.SE3(np.eye(3), np.asarray(robot.mount, dtype=float))
+    j_yaw = model.addJoint(j_base, pin.JointModelRZ(), mount, "boom_yaw")
+    model.appendBodyToJoint(j_yaw, pin.Inertia.Zero(), pin.SE3.Identity())
+    f_yaw = model.addBodyFrame("boom_yaw_link", j_yaw, pin.SE3.Identity(), f_base)
+    model.addFrame(pin.Frame("pivot", j_yaw, f_yaw, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+
+    j_pitch = model.addJoint(
+        j_yaw, pin.JointModelRevoluteUnaligned(*PITCH_AXIS), pin.SE3.Identity(), "boom_pitch"
+    )
+    model.appendBodyToJoint(j_pitch, boom_inertia(robot, ext), pin.SE3.Identity())
+    f_boom = model.addBodyFrame("boom", j_pitch, pin.SE3.Identity(), f_yaw)
+
+    j_ext = model.addJoint(j_pitch, pin.JointModelPX(), pin.SE3.Identity(), "boom_ext")
+    model.appendBodyToJoint(j_ext, tip_inertia(robot), pin.SE3.Identity())
+    f_tip = model.addBodyFrame("tip", j_ext, pin.SE3.Identity(), f_boom)
+    model.addFrame(pin.Frame("pad", j_ext, f_tip, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+
+    big = 1e6  # [m] the ground is not bounded by the model
+    lo = np.array([-big, -big, -1.01, -1.01, *robot.joint_lower])
+    hi = np.array([big, big, 1.01, 1.01, *robot.joint_upper])
+    model.lowerPositionLimit = lo
+    model.upperPositionLimit = hi
+    # Planar joint: |v| on both axes bounded by max_speed (the drive has no sideways speed).
+    model.velocityLimit = np.array([robot.max_speed, robot.max_speed, robot.max_yaw_rate, *robot.joint_rates])
+    model.effortLimit = np.full(model.nv, 1e3)
+    return model
+
+
+def to_pinocchio_q(base_pose: np.ndarray, q_boom: np.ndarray) -> np.ndarray:
+    """Pinocchio configuration ``[x, y, cos θ, sin θ, yaw, pitch, ext]`` (nq = 7)."""
+    x, y, th = (float(v) for v in base_pose)
+    return np.array([x, y, math.cos(th), math.sin(th), float(q_boom[0]), float(q_boom[1]), float(q_boom[2])])
+
+
+class RobotModel:
+    """The Pinocchio model and its data, kept consistent with the extension.
+
+    Args:
+        robot: robot settings.
+        gravity: site gravity [m/s^2].
+    """
+
+    def __init__(self, robot: RobotParams, gravity: float) -> None:
+        self.robot = robot
+        self.gravity = float(gravity)
+        self.model = build_model(robot, gravity)
+        self.data = self.model.createData()
+        self.joint_id = {name: self.model.getJointId(name) for name in JOINT_NAMES}
+        self.frame_id = {name: self.model.getFrameId(name) for name in ("base", "pivot", "pad")}
+        self._boom_joint = self.joint_id["boom_pitch"]
+        self._ext = float("nan")
+
+    def set_extension(self, ext: float) -> None:
+        """Rewrite the boom body inertia for extension ``ext`` [m] (mass ``ρ e``)."""
+        if ext != self._ext:
+            self.model.inertias[self._boom_joint] = boom_inertia(self.robot, ext)
+            self._ext = ext
+
+    def state(self, base_pose: np.ndarray, q_boom: np.ndarray) -> RobotState:
+        """Forward kinematics at ``(base_pose, q_boom)``: a :class:`RobotState`."""
+        return RobotState(self, base_pose, q_boom)
+
+
+class RobotState:
+    r"""Kinematics computed once at one configuration (read-only afterwards).
+
+    All vectors in the site frame [m]; Jacobians w.r.t. the whole-body
+    velocity ``q̇ = [v, ω, yaw_rate, pitch_rate, ext_rate]``.
+
+    Attributes:
+        base_pose: ``(x, y, θ)`` [m, m, rad].
+        q_boom: ``[yaw, pitch, ext]`` [rad, rad, m].
+        pad: pad contact point (3,).
+        pivot: boom pivot (3,).
+        com: centre of mass of the whole robot (3,).
+        mass: total mass [kg].
+        tip_jacobian: ``∂pad/∂q̇`` (3, 5) [m/s per unit of q̇].
+        com_jacobian: ``∂com/∂q̇`` (3, 5), mass-growth term included.
+        compliance_jacobian: ``J_c = ∂pad/∂(yaw, pitch)`` (3, 2) [m/rad].
+        rotation: base heading as a rotation matrix ``R_WB`` (3, 3).
+    """
+
+    __slots__ = (
+        "base_pose",
+        "q_boom",
+        "pad",
+        "pivot",
+        "com",
+        "mass",
+        "tip_jacobian",
+        "com_jacobian",
+        "compliance_jacobian",
+        "rotation",
+        "_rho",
+    )
+
+    def __init__(self, robot_model: RobotModel, base_pose: np.ndarray, q_boom: np.ndarray) -> None:
+        q_boom = np.array(q_boom, dtype=float)
+        base_pose = np.array(base_pose, dtype=float)
+        if base_pose.shape != (3,) or q_boom.shape != (3,):
+            raise ModelError(
+                f"base_pose and q_boom must have 3 entries each, got {base_pose.shape}, {q_boom.shape}"
+            )
+        if not (np.all(np.isfinite(base_pose)) and np.all(np.isfinite(q_boom))):
+            raise ModelError(f"non-finite configuration: base_pose={base_pose}, q_boom={q_boom}")
+        rm = robot_model
+        robot = rm.robot
+        ext = float(q_boom[2])
+        rm.set_extension(ext)
+        model, data = rm.model, rm.data
+        q = to_pinocchio_q(base_pose, q_boom)
+        j_com6 = pin.jacobianCenterOfMass(model, data, q, False)  # also runs FK and stores joint Jacobians
+        pin.updateFramePlacements(model, data)
+        pad_id = rm.frame_id["pad"]
+        j_pad6 = pin.getFrameJacobian(model, data, pad_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        self.pad = data.oMf[pad_id].translation.copy()
+        self.pivot = data.oMf[rm.frame_id["pivot"]].translation.copy()
+        self.com = data.com[0].copy()
+        self.mass = float(data.mass[0])
+        self.rotation = data.oMf[rm.frame_id["base"]].rotation.copy()
+        cols = list(QDOT_COLUMNS)
+        j_com = j_com6[:, cols]
+        # Mass growth: d(com)/d(ext) += rho (pad - com) / M.
+        j_com[:, 4] += robot.linear_density * (self.pad - self.com) / self.mass
+        self.com_jacobian = j_com
+        self.tip_jacobian = j_pad6[:, cols]
+        self.compliance_jacobian = j_pad6[:, 3:5].copy()
+        self._rho = robot.linear_density
+        self.base_pose = base_pose
+        self.q_boom = q_boom
+        for a in (
+            self.pad,
+            self.pivot,
+            self.com,
+            self.com_jacobian,
+            self.tip_jacobian,
+            self.compliance_jacobian,
+        ):
+            a.setflags(write=False)
+        base_pose.setflags(write=False)
+        q_boom.setflags(write=False)
+
+    @property
+    def first_moment(self) -> np.ndarray:
+        """``Σ m_i x_i`` [kg m] (3,)."""
+        return self.mass * self.com
+
+    def first_moment_jacobian(self) -> np.ndarray:
+        """``∂(Σ m_i x_i)/∂q̇`` (3, 5) [kg m per unit of q̇], mass growth included."""
+        j = self.mass * self.com_jacobian
+        j[:, 4] += self._rho * self.com
+        return j
