@@ -85,6 +85,7 @@ class _Map(dict):
 
     line: int = 1
     key_lines: dict
+    duplicates: list  # (line, key) of keys given more than once
 
 
 class _Seq(list):
@@ -95,11 +96,7 @@ class _Seq(list):
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader whose mappings/sequences record line numbers and that reports duplicate keys."""
-
-    def __init__(self, stream):
-        super().__init__(stream)
-        self.duplicates: list[tuple[int, object]] = []  # (line, key)
+    """SafeLoader whose mappings and sequences record line numbers (and repeated keys)."""
 
 
 # YAML 1.1 reads ``1e3`` as a string; accept the usual scientific notation as a float.
@@ -115,6 +112,7 @@ def _construct_map(loader: _Loader, node: yaml.MappingNode) -> _Map:
     out = _Map()
     out.line = node.start_mark.line + 1
     out.key_lines = {}
+    out.duplicates = []
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
         try:
@@ -128,7 +126,7 @@ def _construct_map(loader: _Loader, node: yaml.MappingNode) -> _Map:
             ) from None
         line = key_node.start_mark.line + 1
         if key in out:
-            loader.duplicates.append((line, key))
+            out.duplicates.append((line, key))
         out[key] = loader.construct_object(value_node, deep=True)
         out.key_lines[key] = line
     return out
@@ -238,6 +236,12 @@ class _Checker:
             )
             return None
         line = _line_of(value, line)
+        for dline, key in getattr(value, "duplicates", ()):
+            self.add(
+                dline,
+                f"{path}.{key}" if path else str(key),
+                f"{_show(key)} is given twice; expected each key once per mapping (the later one would win)",
+            )
         for key in value:
             kline = _key_line(value, key, line)
             kpath = f"{path}.{key}" if path else str(key)
@@ -713,20 +717,21 @@ def _check_polygon(c: _Checker, raw: object, path: str, line: int | None) -> np.
     arr = np.array(pts, dtype=float)
     x, y = arr[:, 0], arr[:, 1]
     signed = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-    if abs(signed) < 1e-12:
-        c.add(
-            line,
-            path,
-            "the polygon has zero area (its vertices are collinear); expected a simple "
-            "polygon enclosing a region",
-        )
-        return None
-    if not LinearRing(arr).is_simple:
+    collinear = np.linalg.matrix_rank(arr[1:] - arr[0], tol=1e-9) < 2
+    if not collinear and not LinearRing(arr).is_simple:
         c.add(
             line,
             path,
             "the polygon is self-intersecting (its edges cross); expected a simple polygon "
             "(list the vertices in order around the boundary)",
+        )
+        return None
+    if collinear or abs(signed) < 1e-12:
+        c.add(
+            line,
+            path,
+            "the polygon has zero area (its vertices are collinear); expected a simple "
+            "polygon enclosing a region",
         )
         return None
     return arr if signed > 0 else arr[::-1].copy()
@@ -894,15 +899,13 @@ def _check_start(c: _Checker, site: dict, robot: RobotParams, panels: list[Panel
             )
 
 
-def validate_document(data: object, file: str, duplicates: list[tuple[int, object]] = ()) -> Scenario:
+def validate_document(data: object, file: str) -> Scenario:
     """Validate parsed YAML and build the :class:`Scenario` (``path``/``sha256`` left empty).
 
     Raises:
         ScenarioError: with every problem found.
     """
     c = _Checker(file)
-    for dline, key in duplicates:
-        c.add(dline, str(key), f"duplicate key {_show(key)}; expected each key once per mapping")
     if data is None:
         c.add(
             1,
@@ -955,7 +958,7 @@ def validate_document(data: object, file: str, duplicates: list[tuple[int, objec
     entries = sum(len(top[k]) for k in ("panels", "rows") if isinstance(top.get(k), list))
     if entries == 0 and len(c.problems) == n_before:
         c.add(
-            1,
+            kl("panels") if "panels" in top else kl("rows") if "rows" in top else 1,
             "panels",
             "the scenario has no panels (panels and rows are missing or empty); expected at least "
             "one panel in panels or one row in rows",
@@ -983,8 +986,8 @@ def validate_document(data: object, file: str, duplicates: list[tuple[int, objec
     )
 
 
-def parse_yaml(text: str, file: str) -> tuple[object, list[tuple[int, object]]]:
-    """Parse YAML text with line numbers; returns ``(data, duplicate_keys)``.
+def parse_yaml(text: str, file: str) -> object:
+    """Parse YAML text into dicts/lists that remember their line numbers.
 
     Raises:
         ScenarioError: the text is not valid YAML (with the parser's line).
@@ -1007,7 +1010,7 @@ def parse_yaml(text: str, file: str) -> tuple[object, list[tuple[int, object]]]:
         ) from None
     finally:
         loader.dispose()
-    return data, loader.duplicates
+    return data
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -1055,8 +1058,7 @@ def load_scenario(path: str | Path) -> Scenario:
         ) from None
     if text.startswith("\ufeff"):
         text = text[1:]
-    data, duplicates = parse_yaml(text, file)
-    scenario = validate_document(data, file, duplicates)
+    scenario = validate_document(parse_yaml(text, file), file)
     return Scenario(
         name=scenario.name,
         site=scenario.site,

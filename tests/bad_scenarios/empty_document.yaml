@@ -1,0 +1,2 @@
+# expect: (document)
+# Broken rule: nothing but comments.

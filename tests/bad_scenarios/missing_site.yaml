@@ -1,0 +1,27 @@
+# expect: site
+# Broken rule: no site block.
+format: lunarsweep.scenario/1
+name: bad-case
+panels:
+  - id: P1
+    center: [10.0, 0.0, 2.0]
+    width: 2.0
+    height: 2.0
+    azimuth_deg: 180.0
+    tilt_deg: 90.0
+rows:
+  - id: R
+    origin: [0.0, -6.0, 0.6]
+    direction_deg: 0.0
+    count: 3
+    spacing: 2.2
+    width: 2.0
+    height: 1.0
+    azimuth_deg: 90.0
+    tilt_deg: 30.0
+robot:
+  wheelbase: 1.2
+  footprint: [1.6, 1.2]
+mission:
+  force: 2.0
+  overlap: 0.1
