@@ -69,6 +69,45 @@ class FootprintChecker:
         self.obstacles = np.array(geoms, dtype=object)
         shapely.prepare(self.obstacles)
         self._tree = shapely.STRtree(self.obstacles) if geoms else None
+        self._build_grid(geoms)
+
+    def _build_grid(self, geoms: list) -> None:
+        """Convex pieces of every obstacle in a uniform grid hash, for the scalar :meth:`free_one`."""
+        pieces = []
+        for g in geoms:
+            if isinstance(g, shapely.Polygon) and len(g.interiors) == 0 and shapely.equals(g, g.convex_hull):
+                parts = [g]
+            elif isinstance(g, (shapely.Polygon, shapely.MultiPolygon)):
+                parts = list(shapely.get_parts(shapely.constrained_delaunay_triangles(g)))
+            else:  # degenerate (segment or point) panel footprint, or odd make_valid output
+                parts = [p for p in shapely.get_parts(g) if not p.is_empty]
+            for part in parts:
+                if isinstance(part, shapely.Polygon):
+                    pts = np.asarray(part.exterior.coords)[:-1]
+                else:
+                    pts = np.asarray(part.coords)
+                pts = [(float(x), float(y)) for x, y in pts]
+                normals = []
+                k = len(pts)
+                for i in range(k if k > 2 else k - 1):
+                    (ax, ay), (bx, by) = pts[i], pts[(i + 1) % k]
+                    nx, ny = by - ay, ax - bx
+                    norm = math.hypot(nx, ny)
+                    if norm > 0.0:
+                        nx, ny = nx / norm, ny / norm
+                        proj = [px * nx + py * ny for px, py in pts]
+                        normals.append((nx, ny, min(proj), max(proj)))
+                xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+                pieces.append((tuple(pts), tuple(normals), (min(xs), min(ys), max(xs), max(ys))))
+        self._pieces = pieces
+        self._cell = max(2.0, 2.0 * math.hypot(self.half_length, self.half_width))  # [m]
+        grid: dict[tuple[int, int], list[int]] = {}
+        cell = self._cell
+        for i, (_, _, (x0, y0, x1, y1)) in enumerate(pieces):
+            for ix in range(math.floor(x0 / cell), math.floor(x1 / cell) + 1):
+                for iy in range(math.floor(y0 / cell), math.floor(y1 / cell) + 1):
+                    grid.setdefault((ix, iy), []).append(i)
+        self._grid = {k: tuple(v) for k, v in grid.items()}
 
     # ------------------------------------------------------------------ geometry
     def corners(self, poses: np.ndarray) -> np.ndarray:
@@ -122,22 +161,34 @@ class FootprintChecker:
         return ok
 
     def free_one(self, x: float, y: float, yaw: float) -> bool:
-        """Scalar :meth:`free` for one pose (used as an OMPL validity checker)."""
+        """Scalar :meth:`free` for one pose (used as an OMPL validity checker).
+
+        Pure Python: a grid hash of convex obstacle pieces and a separating-axis
+        test (touching counts as a collision), a few microseconds per call.
+        """
         c, s = math.cos(yaw), math.sin(yaw)
         hl, hw = self.half_length, self.half_width
         (xmin, xmax), (ymin, ymax) = self.bounds
         m = self.margin
-        pts = []
-        for sx, sy in ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)):
-            px = x + c * sx * hl - s * sy * hw
-            py = y + s * sx * hl + c * sy * hw
-            if not (xmin + m <= px <= xmax - m and ymin + m <= py <= ymax - m):
-                return False  # also catches NaN
-            pts.append((px, py))
-        if self._tree is None:
-            return True
-        hit = self._tree.query(shapely.Polygon(pts), predicate="intersects")
-        return len(hit) == 0
+        ex = hl * abs(c) + hw * abs(s)  # half extents of the footprint's bounding box
+        ey = hl * abs(s) + hw * abs(c)
+        if not (xmin + m <= x - ex and x + ex <= xmax - m and ymin + m <= y - ey and y + ey <= ymax - m):
+            return False  # also catches NaN
+        cell = self._cell
+        grid = self._grid
+        seen: set[int] = set()
+        for ix in range(math.floor((x - ex) / cell), math.floor((x + ex) / cell) + 1):
+            for iy in range(math.floor((y - ey) / cell), math.floor((y + ey) / cell) + 1):
+                for i in grid.get((ix, iy), ()):
+                    if i in seen:
+                        continue
+                    seen.add(i)
+                    pts, normals, (bx0, by0, bx1, by1) = self._pieces[i]
+                    if bx1 < x - ex or bx0 > x + ex or by1 < y - ey or by0 > y + ey:
+                        continue
+                    if _overlaps(x, y, c, s, hl, hw, pts, normals):
+                        return False
+        return True
 
     def colliding(self, pose: np.ndarray) -> list[str]:
         """Names of what one pose collides with (``"bounds"``, ``"keep-out NAME"``, ``"panel ID"``)."""
@@ -180,3 +231,21 @@ class FootprintChecker:
             d = np.minimum(d_bounds, d_obs)
         out[idx] = d
         return out
+
+
+def _overlaps(x, y, c, s, hl, hw, pts, normals) -> bool:
+    """Separating-axis test: closed rectangle (centre, axes ``(c, s)``, half sizes) vs closed convex piece."""
+    # the rectangle's own axes
+    pa = [(px - x) * c + (py - y) * s for px, py in pts]
+    if min(pa) > hl or max(pa) < -hl:
+        return False
+    pb = [(py - y) * c - (px - x) * s for px, py in pts]
+    if min(pb) > hw or max(pb) < -hw:
+        return False
+    # the piece's edge normals
+    for nx, ny, lo, hi in normals:
+        centre = x * nx + y * ny
+        radius = hl * abs(c * nx + s * ny) + hw * abs(c * ny - s * nx)
+        if centre + radius < lo or centre - radius > hi:
+            return False
+    return True

@@ -69,8 +69,8 @@ def test_agrees_with_brute_force_on_random_field():
     # both outcomes occur, so the comparison means something
     assert 100 < got.sum() < len(poses) - 100
     # the scalar path agrees too
-    scalar = np.array([chk.free_one(*p) for p in poses[:300]])
-    np.testing.assert_array_equal(scalar, want[:300])
+    scalar = np.array([chk.free_one(*p) for p in poses])
+    np.testing.assert_array_equal(scalar, want)
 
 
 def _wall_scenario() -> Scenario:
