@@ -1,0 +1,613 @@
+r"""The MuJoCo plant: rover, compliant RRP boom, pad contact with stiction, panels.
+
+Built at run time from the resolved robot settings, the scenario's panels and
+the site gravity (possibly perturbed by :class:`sim.perturb.PlantPerturbation`).
+
+Structure (site frame, ``z`` up; every body named):
+
+* ``base``: the rover body, ``robot.mass`` at ``robot.com``. Its joints, in
+  order: ``base_x``, ``base_y`` (slides), ``base_yaw`` (hinge about ``z``) --
+  the *drive*: position servos whose references the plant integrates from the
+  commanded ``(v, ω)`` of a differential drive (``ẋ = v cos ψ``, ``ẏ = v sin
+  ψ``, ``ψ̇ = ω``); standing still they act as wheel brakes. Then
+  ``base_z`` (slide), ``base_pitch``, ``base_roll`` (hinges): *passive*, so
+  the rover rests on four frictionless wheel spheres touching the ground at
+  ``(±wheelbase/2, ±track/2, 0)`` and can really tip over (nothing but
+  gravity and the wheel contacts holds it down).
+* ``yaw_servo`` (hinge ``z`` at ``robot.mount``) → ``yaw_flex`` (passive hinge
+  ``z``, stiffness ``yaw_stiffness``) → ``pitch_servo`` (hinge ``-y``: positive
+  = elevation) → ``pitch_flex`` (passive hinge ``-y``, stiffness
+  ``pitch_stiffness``; this body carries the *deployed boom*: mass ``ρ e`` at
+  ``e/2`` along the boom axis, rewritten from the extension ``e`` before
+  every step, see :meth:`Plant.update_boom_mass`) → ``ext`` (prismatic along
+  the boom axis, servo; body ``tip`` with ``tip_mass`` minus the pad) →
+  ``pad`` (rigidly attached, mass :data:`PAD_MASS`, the wrist force sensor
+  site ``wrist`` sits at its joint with the tip: the sensor sees the pad's own
+  weight and inertia, as a real inline sensor does).
+* Servos: a position actuator (``kp``) plus a velocity actuator (``kv``) per
+  servo joint, driven with the integrated reference and the commanded rate
+  (zero-lag tracking of ramps). The servo side has armature (motor inertia).
+* Passive springs carry structural damping :attr:`PlantConfig.structural_damping`
+  (fraction of critical for the boom's current inertia about the pivot).
+* Panels: thin boxes behind each face (visual; the pad contact is computed
+  here, see below). Ground: a plane.
+
+**Pad contact** (one point at the pad centre, ``ext`` from the pivot along the
+boom axis when the springs are at rest). The wrist is an ideal self-aligning
+wrist: while the boom axis is within ``wrist_alignment`` of a face's inward
+normal, the pad seats flat on that face, so the contact force is along the
+face normal and the sensor's pad axis is that normal. The normal force is the
+pad's own compliance, exactly ``k_ee`` (``pad_stiffness``) times the
+penetration plus a small material damping, never negative. Tangential
+friction is an elasto-plastic (reset-integrator) stiction law, because
+MuJoCo's contacts have a single friction coefficient: a pre-sliding
+("bristle") spring of stiffness :attr:`PlantConfig.shear_stiffness` anchored
+where the pad stuck; while ``|F_t| <= μ_s N`` the pad sticks; beyond it the
+pad slides with ``|F_t| = μ_d N`` against its velocity and the anchor is
+dragged along; it sticks again when the sliding speed falls below
+:attr:`PlantConfig.stick_speed`. ``μ_s > μ_d`` gives the break-away peak the
+paper saw at stroke start. The contact wrench is applied to the pad body with
+``xfrc_applied`` at every physics step.
+
+Wheel loads are MuJoCo's contact normal forces of the four wheel spheres.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from control.errors import LunarsweepError
+from sim.perturb import PlantPerturbation
+from wbc.params import RobotParams
+
+#: pad mass beyond the wrist force sensor [kg] (taken from ``tip_mass``)
+PAD_MASS = 0.02
+#: mass of each servo-side link (the models lump the rover and boom masses) [kg]
+LINK_MASS = 1e-4
+#: wheel sphere radius [m]
+WHEEL_RADIUS = 0.05
+#: joint names of the free-ish base, in qpos order
+BASE_JOINTS = ("base_x", "base_y", "base_yaw", "base_z", "base_pitch", "base_roll")
+WHEELS = ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")
+
+
+class PlantError(LunarsweepError):
+    """The plant cannot be built or became numerically invalid."""
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Plant modelling constants that are not robot settings.
+
+    Attributes:
+        timestep: MuJoCo step [s].
+        friction_static: pad-face stiction coefficient μ_s [1].
+        friction_dynamic: pad-face sliding coefficient μ_d [1].
+        shear_stiffness: pad pre-sliding tangential stiffness [N/m].
+        shear_damping: pad pre-sliding tangential damping [N·s/m].
+        pad_damping: pad normal material damping [N·s/m].
+        stick_speed: sliding speed below which the pad sticks again [m/s].
+        structural_damping: damping ratio of the boom's lumped springs [1].
+        servo_kp: boom servo position gains (yaw, pitch [N·m/rad], ext [N/m]).
+        servo_kv: boom servo velocity gains.
+        servo_armature: servo-side reflected inertia (yaw, pitch [kg m²], ext [kg]).
+        drive_kp: drive position gains (x, y [N/m], yaw [N·m/rad]).
+        drive_kv: drive velocity gains.
+        tilt_tipped: base tilt [rad] beyond which the rover counts as tipped over.
+    """
+
+    timestep: float = 0.002
+    friction_static: float = 0.5
+    friction_dynamic: float = 0.3
+    shear_stiffness: float = 2000.0
+    shear_damping: float = 20.0
+    pad_damping: float = 2.0
+    stick_speed: float = 1e-3
+    structural_damping: float = 0.05
+    servo_kp: tuple[float, float, float] = (2e5, 2e5, 2e5)
+    servo_kv: tuple[float, float, float] = (4e3, 4e3, 4e3)
+    servo_armature: tuple[float, float, float] = (5.0, 5.0, 5.0)
+    drive_kp: tuple[float, float, float] = (1e6, 1e6, 5e5)
+    drive_kv: tuple[float, float, float] = (2e4, 2e4, 1e4)
+    tilt_tipped: float = 0.15
+
+
+def _f(x: float) -> str:
+    return f"{float(x):.9g}"
+
+
+def _v(a) -> str:
+    return " ".join(_f(x) for x in a)
+
+
+def plant_robot(robot: RobotParams, pert: PlantPerturbation) -> RobotParams:
+    """The robot the plant is built with: the nominal one with the perturbation applied."""
+    return robot.replace(
+        pitch_stiffness=robot.pitch_stiffness * pert.pitch_stiffness_scale,
+        yaw_stiffness=robot.yaw_stiffness * pert.yaw_stiffness_scale,
+        pad_stiffness=robot.pad_stiffness * pert.pad_stiffness_scale,
+        mass=robot.mass * pert.rover_mass_scale,
+        force_noise=robot.force_noise if pert.force_noise is None else pert.force_noise,
+        vision_noise=robot.vision_noise if pert.vision_noise is None else pert.vision_noise,
+        vision_latency=robot.vision_latency if pert.vision_latency is None else pert.vision_latency,
+    )
+
+
+def build_mjcf(robot: RobotParams, panels, gravity: float, config: PlantConfig, base_pose=(0, 0, 0)) -> str:
+    """MJCF text of the plant (the boom mass is set at run time; here for the lower extension)."""
+    m = robot.mass
+    length, width = robot.footprint
+    hgt = max(2.0 * robot.com[2], 0.1)
+    ib = [m * (width**2 + hgt**2) / 12, m * (length**2 + hgt**2) / 12, m * (length**2 + width**2) / 12]
+    hx, hy = 0.5 * robot.wheelbase, 0.5 * robot.track
+    ext0 = robot.extension_limits[0]
+    m_tip = max(robot.tip_mass - PAD_MASS, LINK_MASS)
+    kp, kv, arm = config.servo_kp, config.servo_kv, config.servo_armature
+    dkp, dkv = config.drive_kp, config.drive_kv
+    lo, hi = robot.joint_lower, robot.joint_upper
+    li = 1e-6  # [kg m^2] link inertia
+    wheels = "\n".join(
+        f'      <geom name="{n}" type="sphere" size="{WHEEL_RADIUS}"'
+        f' pos="{_v((sx * hx, sy * hy, WHEEL_RADIUS))}"'
+        ' contype="1" conaffinity="0" condim="1" rgba="0.2 0.2 0.2 1"/>'
+        for n, (sx, sy) in zip(WHEELS, [(1, 1), (1, -1), (-1, 1), (-1, -1)], strict=True)
+    )
+    panel_xml = []
+    for k, p in enumerate(panels):
+        thick = 0.02
+        c = np.asarray(p.center) - 0.5 * thick * np.asarray(p.normal)
+        # box axes: x = u, y = v, z = n
+        xaxis, yaxis = np.asarray(p.u), np.asarray(p.v)
+        panel_xml.append(
+            f'    <geom name="panel{k}" type="box" size="{_v((0.5 * p.width, 0.5 * p.height, 0.5 * thick))}"'
+            f' pos="{_v(c)}" xyaxes="{_v(xaxis)} {_v(yaxis)}" contype="0" conaffinity="0"'
+            ' rgba="0.2 0.3 0.8 0.6"/>'
+        )
+    pw = robot.pad_width
+    x0, y0, yaw0 = (float(v) for v in base_pose)
+    return f"""<mujoco model="lunarsweep_plant">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{_f(config.timestep)}" gravity="0 0 {_f(-gravity)}" integrator="implicitfast"/>
+  <default>
+    <geom contype="0" conaffinity="0"/>
+  </default>
+  <worldbody>
+    <geom name="ground" type="plane" size="0 0 1" contype="0" conaffinity="1" condim="1"
+          rgba="0.5 0.5 0.5 1"/>
+{chr(10).join(panel_xml)}
+    <body name="base" pos="{_f(x0)} {_f(y0)} 0" euler="0 0 {_f(yaw0)}">
+      <joint name="base_x" type="slide" axis="1 0 0" ref="{_f(x0)}"/>
+      <joint name="base_y" type="slide" axis="0 1 0" ref="{_f(y0)}"/>
+      <joint name="base_yaw" type="hinge" axis="0 0 1" ref="{_f(yaw0)}"/>
+      <joint name="base_z" type="slide" axis="0 0 1"/>
+      <joint name="base_pitch" type="hinge" axis="0 1 0" range="-1.2 1.2"/>
+      <joint name="base_roll" type="hinge" axis="1 0 0" range="-1.2 1.2"/>
+      <inertial pos="{_v(robot.com)}" mass="{_f(m)}" diaginertia="{_v(ib)}"/>
+      <geom name="chassis" type="box" size="{_v((0.5 * length, 0.5 * width, 0.05))}"
+            pos="0 0 {_f(robot.com[2])}" rgba="0.8 0.7 0.3 1"/>
+{wheels}
+      <body name="yaw_servo" pos="{_v(robot.mount)}">
+        <joint name="yaw_servo" type="hinge" axis="0 0 1" range="{_f(lo[0])} {_f(hi[0])}"
+               armature="{_f(arm[0])}"/>
+        <inertial pos="0 0 0" mass="{LINK_MASS}" diaginertia="{li} {li} {li}"/>
+        <body name="yaw_flex">
+          <joint name="yaw_flex" type="hinge" axis="0 0 1" stiffness="{_f(robot.yaw_stiffness)}"/>
+          <inertial pos="0 0 0" mass="{LINK_MASS}" diaginertia="{li} {li} {li}"/>
+          <body name="pitch_servo">
+            <joint name="pitch_servo" type="hinge" axis="0 -1 0" range="{_f(lo[1])} {_f(hi[1])}"
+                   armature="{_f(arm[1])}"/>
+            <inertial pos="0 0 0" mass="{LINK_MASS}" diaginertia="{li} {li} {li}"/>
+            <body name="pitch_flex">
+              <joint name="pitch_flex" type="hinge" axis="0 -1 0" stiffness="{_f(robot.pitch_stiffness)}"/>
+              <inertial pos="{_f(0.5 * ext0)} 0 0" mass="{_f(max(robot.linear_density * ext0, LINK_MASS))}"
+                        diaginertia="{li} {li} {li}"/>
+              <geom name="boom" type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" rgba="0.9 0.9 0.9 1"/>
+              <body name="tip">
+                <joint name="ext" type="slide" axis="1 0 0" range="{_f(lo[2])} {_f(hi[2])}"
+                       armature="{_f(arm[2])}"/>
+                <inertial pos="0 0 0" mass="{_f(m_tip)}" diaginertia="{li} {li} {li}"/>
+                <body name="pad">
+                  <inertial pos="0 0 0" mass="{PAD_MASS}" diaginertia="{li} {li} {li}"/>
+                  <site name="wrist" pos="0 0 0"/>
+                  <geom name="pad" type="box" size="0.01 {_f(0.5 * pw)} {_f(0.5 * pw)}" rgba="0.1 0.8 0.1 1"/>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <position name="drive_x" joint="base_x" kp="{_f(dkp[0])}"/>
+    <position name="drive_y" joint="base_y" kp="{_f(dkp[1])}"/>
+    <position name="drive_yaw" joint="base_yaw" kp="{_f(dkp[2])}"/>
+    <velocity name="drive_vx" joint="base_x" kv="{_f(dkv[0])}"/>
+    <velocity name="drive_vy" joint="base_y" kv="{_f(dkv[1])}"/>
+    <velocity name="drive_vyaw" joint="base_yaw" kv="{_f(dkv[2])}"/>
+    <position name="servo_yaw" joint="yaw_servo" kp="{_f(kp[0])}"/>
+    <position name="servo_pitch" joint="pitch_servo" kp="{_f(kp[1])}"/>
+    <position name="servo_ext" joint="ext" kp="{_f(kp[2])}"/>
+    <velocity name="servo_vyaw" joint="yaw_servo" kv="{_f(kv[0])}"/>
+    <velocity name="servo_vpitch" joint="pitch_servo" kv="{_f(kv[1])}"/>
+    <velocity name="servo_vext" joint="ext" kv="{_f(kv[2])}"/>
+  </actuator>
+  <sensor>
+    <force name="wrist_force" site="wrist"/>
+  </sensor>
+</mujoco>
+"""
+
+
+class Plant:
+    """The MuJoCo plant and its pad contact law.
+
+    Args:
+        robot: nominal robot settings (the perturbation is applied here).
+        panels: the scenario's panels (faces the pad can touch).
+        gravity: nominal site gravity [m/s^2] (``perturbation.gravity`` overrides it).
+        perturbation: plant differences; ``None`` = nominal.
+        config: modelling constants.
+        base_pose: initial ``(x, y, yaw)`` [m, m, rad].
+        q0: initial servo joints ``[yaw, pitch, ext]``; default stowed ``[0, 0, ext_min]``.
+        settle: seconds of heavily damped settling so the boom starts at rest under gravity.
+    """
+
+    def __init__(
+        self,
+        robot: RobotParams,
+        panels=(),
+        gravity: float = 1.62,
+        perturbation: PlantPerturbation | None = None,
+        config: PlantConfig | None = None,
+        base_pose=(0.0, 0.0, 0.0),
+        q0=None,
+        settle: float = 1.0,
+    ) -> None:
+        self.pert = perturbation or PlantPerturbation()
+        self.config = config or PlantConfig()
+        self.robot_nominal = robot
+        self.robot = plant_robot(robot, self.pert)
+        self.gravity = float(self.pert.gravity if self.pert.gravity is not None else gravity)
+        mu_s = (
+            self.config.friction_static
+            if self.pert.pad_friction_static is None
+            else self.pert.pad_friction_static
+        )
+        mu_d = (
+            self.config.friction_dynamic
+            if self.pert.pad_friction_dynamic is None
+            else self.pert.pad_friction_dynamic
+        )
+        self.mu_s = mu_s * self.pert.dust_friction_scale
+        self.mu_d = min(mu_d * self.pert.dust_friction_scale, self.mu_s)
+        self.panels = tuple(panels)
+        self.xml = build_mjcf(self.robot, self.panels, self.gravity, self.config, base_pose)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as exc:  # mujoco raises ValueError on bad XML
+            raise PlantError(f"MuJoCo could not compile the plant: {exc}") from exc
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.jnt = {
+            n: m.joint(n).id
+            for n in (*BASE_JOINTS, "yaw_servo", "yaw_flex", "pitch_servo", "pitch_flex", "ext")
+        }
+        self.qadr = {n: int(m.jnt_qposadr[j]) for n, j in self.jnt.items()}
+        self.dadr = {n: int(m.jnt_dofadr[j]) for n, j in self.jnt.items()}
+        self.body = {n: m.body(n).id for n in ("base", "pitch_flex", "tip", "pad")}
+        self.wheel_geoms = np.array([m.geom(n).id for n in WHEELS])
+        self.ground_geom = m.geom("ground").id
+        self.sensor_adr = int(m.sensor_adr[m.sensor("wrist_force").id])
+        self._ancestors = self._ancestor_chain(self.body["pitch_flex"])
+        self._ext_mass = math.nan
+        # panel geometry for the contact law
+        if self.panels:
+            self._pc = np.array([p.center for p in self.panels], dtype=float)
+            self._pn = np.array([p.normal for p in self.panels], dtype=float)
+            self._pu = np.array([p.u for p in self.panels], dtype=float)
+            self._pv = np.array([p.v for p in self.panels], dtype=float)
+            self._half = np.array([[0.5 * p.width, 0.5 * p.height] for p in self.panels], dtype=float)
+        # drive and servo references
+        self.base_ref = np.array(base_pose, dtype=float)
+        self.base_cmd = np.zeros(2)  # (v, ω)
+        lo, hi = self.robot.joint_lower, self.robot.joint_upper
+        self.q_lo, self.q_hi = np.array(lo), np.array(hi)
+        q0 = np.array([0.0, 0.0, lo[2]] if q0 is None else q0, dtype=float)
+        self.q_ref = np.clip(q0, self.q_lo, self.q_hi)
+        self.qdot_ref = np.zeros(3)
+        d = self.data
+        d.qpos[self.qadr["yaw_servo"]] = self.q_ref[0]
+        d.qpos[self.qadr["pitch_servo"]] = self.q_ref[1]
+        d.qpos[self.qadr["ext"]] = self.q_ref[2]
+        d.qpos[self.qadr["base_z"]] = 0.0
+        self._preload_deflection()
+        # contact state
+        self.contact_panel = -1  # index of the panel in contact, -1 none
+        self.last_panel = -1
+        self.anchor = None  # stiction anchor (3,) on the face
+        self.sliding = False
+        self.contact_normal_force = 0.0  # [N]
+        self.contact_tangential_force = np.zeros(3)  # [N]
+        self.contact_point = np.zeros(3)
+        self.external_tip_force = np.zeros(3)  # [N] extra push at the pad (tests)
+        self.time = 0.0  # plant time [s] (excludes settling)
+        self._apply_controls()
+        mujoco.mj_forward(self.model, self.data)
+        if settle > 0:
+            self._settle(settle)
+
+    # ----------------------------------------------------------- building blocks
+    def _ancestor_chain(self, body: int) -> list[int]:
+        chain = []
+        b = body
+        while b > 0:
+            chain.append(b)
+            b = int(self.model.body_parentid[b])
+        return chain
+
+    def update_boom_mass(self) -> None:
+        """Set the deployed boom's mass ``ρ e`` at ``e/2`` (rod inertia) for the current extension.
+
+        MuJoCo recomputes composite inertias from ``body_mass``/``body_ipos``/
+        ``body_inertia`` at every step; only ``body_subtreemass`` (used for the
+        subtree centres of mass) is a compile-time constant, so it is updated
+        here too (``mj_setConst`` is not needed). The passive springs' damping
+        follows the boom's inertia about the pivot.
+        """
+        ext = float(self.data.qpos[self.qadr["ext"]])
+        if abs(ext - self._ext_mass) < 1e-4:
+            return
+        m, r = self.model, self.robot
+        b = self.body["pitch_flex"]
+        mass = max(r.linear_density * ext, LINK_MASS)
+        dm = mass - float(m.body_mass[b])
+        m.body_mass[b] = mass
+        m.body_ipos[b] = (0.5 * ext, 0.0, 0.0)
+        i_perp = mass * ext**2 / 12.0 + 1e-6
+        m.body_inertia[b] = (1e-6, i_perp, i_perp)
+        for a in self._ancestors:
+            m.body_subtreemass[a] += dm
+        m.body_subtreemass[0] += dm
+        # structural damping of the lumped springs: zeta * 2 sqrt(k I), I about the pivot
+        inertia = r.linear_density * ext**3 / 3.0 + r.tip_mass * ext**2
+        zeta = self.config.structural_damping
+        m.dof_damping[self.dadr["pitch_flex"]] = 2.0 * zeta * math.sqrt(r.pitch_stiffness * inertia)
+        m.dof_damping[self.dadr["yaw_flex"]] = 2.0 * zeta * math.sqrt(r.yaw_stiffness * inertia)
+        self._ext_mass = ext
+
+    def _preload_deflection(self) -> None:
+        """Start the springs at their static deflection under gravity (no contact)."""
+        from wbc.deflection import deflect
+
+        d = deflect(float(self.base_ref[2]), self.q_ref, np.zeros(3), self.robot, self.gravity)
+        if d.ok:
+            self.data.qpos[self.qadr["yaw_flex"]] = d.delta[0]
+            self.data.qpos[self.qadr["pitch_flex"]] = d.delta[1]
+
+    def _settle(self, seconds: float) -> None:
+        """Let the springs and wheels come to rest under gravity (heavy damping), then reset time."""
+        m = self.model
+        saved = m.dof_damping.copy()
+        self.update_boom_mass()
+        r = self.robot
+        ext = float(self.data.qpos[self.qadr["ext"]])
+        inertia = r.linear_density * ext**3 / 3.0 + r.tip_mass * ext**2
+        for n, k in (("pitch_flex", r.pitch_stiffness), ("yaw_flex", r.yaw_stiffness)):
+            m.dof_damping[self.dadr[n]] = 2.0 * math.sqrt(k * inertia)
+        for n in ("base_z", "base_pitch", "base_roll"):
+            m.dof_damping[self.dadr[n]] = 2e3
+        n = max(1, int(round(seconds / m.opt.timestep)))
+        for _ in range(n):
+            self._apply_controls()
+            mujoco.mj_step(m, self.data)
+        m.dof_damping[:] = saved
+        self._ext_mass = math.nan
+        self.update_boom_mass()
+        self.data.qvel[:] = 0.0
+        self.data.time = 0.0
+        mujoco.mj_forward(m, self.data)
+
+    # ----------------------------------------------------------------- commands
+    def command(self, v: float, omega: float, qdot_boom) -> None:
+        """Command the drive ``(v [m/s], ω [rad/s])`` and the boom servo rates ``[rad/s, rad/s, m/s]``.
+
+        Held until the next call. The servo references stop at the joint limits.
+        """
+        self.base_cmd = np.array([float(v), float(omega)])
+        self.qdot_ref = np.asarray(qdot_boom, dtype=float).copy()
+
+    def _integrate_refs(self, dt: float) -> None:
+        v, w = self.base_cmd
+        psi = self.base_ref[2]
+        self.base_ref += dt * np.array([v * math.cos(psi), v * math.sin(psi), w])
+        q_new = self.q_ref + dt * self.qdot_ref
+        stop = (q_new < self.q_lo) | (q_new > self.q_hi)
+        self.q_ref = np.clip(q_new, self.q_lo, self.q_hi)
+        self._qdot_eff = np.where(stop, 0.0, self.qdot_ref)
+
+    def _apply_controls(self) -> None:
+        c = self.data.ctrl
+        psi = self.base_ref[2]
+        v, w = self.base_cmd
+        c[0:3] = self.base_ref
+        c[3:6] = (v * math.cos(psi), v * math.sin(psi), w)
+        c[6:9] = self.q_ref
+        c[9:12] = getattr(self, "_qdot_eff", self.qdot_ref)
+
+    # ------------------------------------------------------------ contact law
+    def _pad_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        d = self.data
+        b = self.body["pad"]
+        p = d.xpos[b].copy()
+        vel = np.empty(6)
+        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+        axis = d.xmat[b].reshape(3, 3)[:, 0].copy()
+        return p, vel[3:].copy(), axis
+
+    def _contact_wrench(self) -> None:
+        """Pad contact force (normal spring + stiction law) into ``xfrc_applied`` of the pad."""
+        b = self.body["pad"]
+        xf = self.data.xfrc_applied[b]
+        xf[:] = 0.0
+        xf[:3] = self.external_tip_force
+        self.contact_normal_force = 0.0
+        self.contact_tangential_force = np.zeros(3)
+        if not self.panels:
+            return
+        p, vel, axis = self._pad_state()
+        rel = p - self._pc
+        dist = np.einsum("ij,ij->i", rel, self._pn)  # signed distance to the face plane [m]
+        su = np.einsum("ij,ij->i", rel, self._pu)
+        sv = np.einsum("ij,ij->i", rel, self._pv)
+        r = 0.5 * self.robot.pad_width
+        cos_align = -(self._pn @ axis)
+        ok = (
+            (dist < 0.0)
+            & (dist > -0.25)
+            & (np.abs(su) <= self._half[:, 0] + r)
+            & (np.abs(sv) <= self._half[:, 1] + r)
+            & (cos_align >= math.cos(self.robot.wrist_alignment))
+        )
+        if not np.any(ok):
+            self.contact_panel = -1
+            self.anchor = None
+            self.sliding = False
+            return
+        k = (
+            int(np.flatnonzero(ok)[np.argmax(dist[ok])])
+            if np.count_nonzero(ok) > 1
+            else int(np.flatnonzero(ok)[0])
+        )
+        n = self._pn[k]
+        pen = -float(dist[k])
+        vn = float(vel @ n)
+        fn = self.robot.pad_stiffness * pen - self.config.pad_damping * vn
+        if fn <= 0.0:
+            self.contact_panel = k
+            self.anchor = None
+            return
+        if k != self.contact_panel or self.anchor is None:
+            self.anchor = p.copy()
+            self.sliding = False
+        self.contact_panel = k
+        self.last_panel = k
+        vt = vel - vn * n
+        z = p - self.anchor
+        z -= (z @ n) * n
+        cfg = self.config
+        speed = float(np.linalg.norm(vt))
+        if self.sliding and speed < cfg.stick_speed:
+            self.sliding = False
+        if not self.sliding:
+            ft = -cfg.shear_stiffness * z - cfg.shear_damping * vt
+            if np.linalg.norm(ft) > self.mu_s * fn:
+                self.sliding = True
+        if self.sliding:
+            if speed > 1e-9:
+                direction = vt / speed
+            else:
+                nz = float(np.linalg.norm(z))
+                direction = z / nz if nz > 1e-12 else np.zeros(3)
+            ft = -self.mu_d * fn * direction
+            self.anchor = p + ft / cfg.shear_stiffness
+        self.contact_normal_force = fn
+        self.contact_tangential_force = ft
+        xf[:3] += fn * n + ft
+
+    # -------------------------------------------------------------- stepping
+    def step(self, duration: float | None = None) -> None:
+        """Advance the plant by ``duration`` [s] (default one MuJoCo step) under the held commands."""
+        dt = self.model.opt.timestep
+        n = 1 if duration is None else max(1, int(round(duration / dt)))
+        m, d = self.model, self.data
+        for _ in range(n):
+            self.update_boom_mass()
+            self._integrate_refs(dt)
+            self._apply_controls()
+            self._contact_wrench()
+            mujoco.mj_step(m, d)
+            self.time += dt
+        if not np.all(np.isfinite(d.qpos)):
+            raise PlantError(f"the plant state became non-finite at t = {self.time:.3f} s")
+
+    # -------------------------------------------------------------- readings
+    def servo_q(self) -> np.ndarray:
+        """Servo-side boom joints ``[yaw, pitch, ext]`` (what the encoders read)."""
+        q = self.data.qpos
+        return np.array([q[self.qadr["yaw_servo"]], q[self.qadr["pitch_servo"]], q[self.qadr["ext"]]])
+
+    def deflection(self) -> np.ndarray:
+        """Spring deflections ``(δ_yaw, δ_pitch)`` [rad]."""
+        q = self.data.qpos
+        return np.array([q[self.qadr["yaw_flex"]], q[self.qadr["pitch_flex"]]])
+
+    def base_pose(self) -> np.ndarray:
+        """Planar base pose ``(x, y, yaw)`` from the drive joints [m, m, rad]."""
+        q = self.data.qpos
+        return np.array([q[self.qadr["base_x"]], q[self.qadr["base_y"]], q[self.qadr["base_yaw"]]])
+
+    def base_tilt(self) -> float:
+        """Angle between the base ``z`` axis and the vertical [rad]."""
+        zz = self.data.xmat[self.body["base"]].reshape(3, 3)[2, 2]
+        return float(math.acos(min(1.0, max(-1.0, zz))))
+
+    def pad_position(self) -> np.ndarray:
+        """True pad contact point (site frame) [m]."""
+        return self.data.xpos[self.body["pad"]].copy()
+
+    def pad_axis(self) -> np.ndarray:
+        """Unit boom axis at the pad (site frame)."""
+        return self.data.xmat[self.body["pad"]].reshape(3, 3)[:, 0].copy()
+
+    def wrist_force_world(self) -> np.ndarray:
+        """Force the tip exerts on the pad (MuJoCo ``force`` sensor), site frame [N]."""
+        f = self.data.sensordata[self.sensor_adr : self.sensor_adr + 3]
+        rot = self.data.site_xmat[self.model.site("wrist").id].reshape(3, 3)
+        return rot @ f
+
+    def pad_normal(self) -> np.ndarray:
+        """The pad's axis with the ideal self-aligning wrist: the normal of the face it is
+        seated on (or was last seated on), else the boom axis reversed."""
+        k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
+        if k >= 0:
+            return self._pn[k].copy()
+        return -self.pad_axis()
+
+    def sensor_normal_force(self) -> float:
+        """Compressive force along the pad axis read by the wrist sensor (no noise) [N]."""
+        return float(self.wrist_force_world() @ (-self.pad_normal()))
+
+    def wheel_loads(self) -> np.ndarray:
+        """Normal contact force on each wheel (fl, fr, rl, rr) [N]."""
+        d, m = self.data, self.model
+        out = np.zeros(4)
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g = c.geom1 if c.geom2 == self.ground_geom else c.geom2
+            hit = np.flatnonzero(self.wheel_geoms == g)
+            if hit.size:
+                mujoco.mj_contactForce(m, d, i, f6)
+                out[hit[0]] += f6[0]
+        return out
+
+    def com(self) -> np.ndarray:
+        """Whole-robot centre of mass (site frame) [m]."""
+        return self.data.subtree_com[self.body["base"]].copy()
+
+    def total_mass(self) -> float:
+        """Whole-robot mass [kg]."""
+        return float(self.model.body_subtreemass[self.body["base"]])
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warning counters that fired (name -> count)."""
+        out = {}
+        for i, w in enumerate(self.data.warning):
+            if w.number > 0:
+                out[mujoco.mjtWarning(i).name] = int(w.number)
+        return out
