@@ -16,8 +16,8 @@ panels:
     height: 2.0
     azimuth_deg: 180.0
     tilt_deg: 90.0
-  - {id: P1, center: [10.0, 5.0, 2.0], width: 2.0, height: 2.0, azimuth_deg: 180.0, tilt_deg: 90.0}
-rows:  # <-- here
+  - {id: P1, center: [10.0, 5.0, 2.0], width: 2.0, height: 2.0, azimuth_deg: 180.0, tilt_deg: 90.0}  # <-- here
+rows:
   - id: R
     origin: [0.0, -6.0, 0.6]
     direction_deg: 0.0
