@@ -62,3 +62,29 @@ def step_response(
         e[i] = fd - f
         plant.apply(adm.update(f, k if k_scheduled is None else k_scheduled, fd))
     return t, e
+
+
+class DelayedCamera:
+    """Tip estimates at ``rate`` [Hz], each delivered ``latency`` [s] after capture, with Gaussian noise."""
+
+    def __init__(
+        self, rate: float = 10.0, latency: float = 0.05, noise: float = 0.005, seed: int = 0
+    ) -> None:
+        self.period, self.latency, self.noise = 1.0 / rate, latency, noise
+        self.rng = np.random.default_rng(seed)
+        self.next_capture = 0.0
+        self.pending: deque = deque()
+        self.last = None  # latest delivered (value, capture time)
+
+    def tick(self, t: float, true_value: np.ndarray):
+        """Capture if due; returns the latest delivered ``(value, capture_time)`` or ``None``."""
+        if t >= self.next_capture - 1e-9:
+            noisy = np.asarray(true_value, dtype=float) + self.rng.normal(
+                0.0, self.noise, np.shape(true_value)
+            )
+            self.pending.append((t + self.latency, noisy, t))
+            self.next_capture += self.period
+        while self.pending and self.pending[0][0] <= t + 1e-9:
+            _, value, t_cap = self.pending.popleft()
+            self.last = (value, t_cap)
+        return self.last

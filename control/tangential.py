@@ -1,0 +1,236 @@
+r"""Tangential (along-stroke) and lateral loop from the delayed vision estimate of the tip.
+
+At ``mission.tangential_rate`` (10 Hz) the loop computes, and then holds
+(zero-order hold) until its next update,
+
+.. math::
+    v_t = \dot s_{task} + K_p\,(s_{task}(t_m) - \hat s), \qquad v_l = -K_l\,\hat l
+
+where ``ŝ`` and ``l̂`` are the arc length along the stroke and the lateral
+offset of the latest tip estimate, taken at capture time ``t_m``. Latency
+compensation: the estimate is compared with the reference **at the capture
+time** ``t_m`` (the delayed reference), not with ``s_task(t)``; comparing with
+the current reference would read the latency ``t − t_m`` as a lag of
+``ṡ (t − t_m)`` and make the pad run ahead by that much. The feedforward
+``ṡ_task`` is the mean reference speed over the coming hold interval, so the
+held command integrates exactly to the reference.
+
+Reference ``s_task(t)``: from the (re)start point ``s₀`` to ``L`` at the
+stroke's speed, with raised-cosine speed ramps of ``ramp_time`` at both
+ends. The start ramp limits the shear step on the pad at the transition into
+the sweep (where the benchtop paper saw its largest force error, from pad
+stiction); the end ramp stops the pad at the face edge instead of overshooting
+it. Progress is the estimate's arc length clipped to ``[0, L]``.
+
+Estimates older than ``max_estimate_age`` are not used (feedforward only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from control.errors import ControlError
+
+
+@dataclass(frozen=True)
+class TangentialGains:
+    """Settings of the tangential loop.
+
+    Attributes:
+        gain: ``K_p`` on the along-stroke error [1/s].
+        lateral_gain: ``K_l`` on the lateral offset [1/s].
+        ramp_time: duration of the start and end speed ramps [s] (0 = none).
+        speed_cap_factor: ``|v_t|, |v_l| <= factor · stroke speed`` [1].
+        end_tolerance: the stroke is done when progress >= ``L − end_tolerance`` [m].
+        end_timeout: ... or this long after the reference reached ``L`` [s].
+        max_estimate_age: estimates older than this are ignored [s].
+        compensate_latency: compare the estimate with the reference at its capture time.
+    """
+
+    gain: float = 1.0
+    lateral_gain: float = 1.0
+    ramp_time: float = 1.0
+    speed_cap_factor: float = 2.0
+    end_tolerance: float = 0.01
+    end_timeout: float = 5.0
+    max_estimate_age: float = 0.5
+    compensate_latency: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("gain", "lateral_gain", "ramp_time", "end_tolerance", "end_timeout", "max_estimate_age"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ControlError(f"tangential {name} must be finite and >= 0, got {v!r}")
+        if not (math.isfinite(self.speed_cap_factor) and self.speed_cap_factor >= 1.0):
+            raise ControlError(f"tangential speed_cap_factor must be >= 1, got {self.speed_cap_factor!r}")
+
+
+class RampReference:
+    r"""``s(t)`` from ``s₀`` to ``L`` at speed ``V`` with raised-cosine ramps of duration ``T_r``.
+
+    A segment too short for full ramps is run at the lower peak speed
+    ``V' = (L − s₀)/T_r`` (two ramps, no cruise).
+    """
+
+    def __init__(self, t0: float, s0: float, length: float, speed: float, ramp_time: float) -> None:
+        self.t0, self.s0, self.length = t0, s0, length
+        dist = max(length - s0, 0.0)
+        self.ramp = ramp_time
+        if ramp_time > 0 and dist < speed * ramp_time:
+            speed = dist / ramp_time
+        self.speed = speed  # [m/s] peak
+        self.cruise = (dist - speed * ramp_time) / speed if speed > 0 else 0.0  # [s]
+        self.duration = self.cruise + 2 * ramp_time if speed > 0 else 0.0
+
+    def _ramp_distance(self, tau: float) -> float:
+        """Distance covered ``tau`` seconds into a ramp-up [m]."""
+        T = self.ramp
+        return self.speed * (0.5 * tau - T / (2 * math.pi) * math.sin(math.pi * tau / T))
+
+    def position(self, t: float) -> float:
+        """``s_task(t)`` [m]."""
+        tau = t - self.t0
+        if tau <= 0 or self.speed == 0:
+            return min(self.s0, self.length)
+        T, V = self.ramp, self.speed
+        if tau >= self.duration:
+            return self.length
+        if T > 0 and tau < T:
+            return self.s0 + self._ramp_distance(tau)
+        if tau < T + self.cruise:
+            return self.s0 + 0.5 * V * T + V * (tau - T)
+        # mirrored ramp-down
+        return self.length - self._ramp_distance(self.duration - tau)
+
+    def velocity(self, t: float) -> float:
+        """``ṡ_task(t)`` [m/s]."""
+        tau = t - self.t0
+        if tau <= 0 or tau >= self.duration:
+            return 0.0
+        T, V = self.ramp, self.speed
+        if T > 0 and tau < T:
+            return 0.5 * V * (1 - math.cos(math.pi * tau / T))
+        if tau < T + self.cruise:
+            return V
+        return 0.5 * V * (1 - math.cos(math.pi * (self.duration - tau) / T))
+
+    def finished(self, t: float) -> bool:
+        return t - self.t0 >= self.duration
+
+
+class TangentialLoop:
+    """Along-stroke tracking and lateral correction, updated at ``rate`` and held between updates.
+
+    Args:
+        length: stroke length ``L`` [m].
+        speed: stroke speed [m/s].
+        rate: update rate [Hz] (``mission.tangential_rate``).
+        gains: :class:`TangentialGains`.
+    """
+
+    def __init__(
+        self, length: float, speed: float, rate: float, gains: TangentialGains | None = None
+    ) -> None:
+        for name, v in (("length", length), ("speed", speed), ("rate", rate)):
+            if not (math.isfinite(v) and v > 0):
+                raise ControlError(f"tangential loop {name} must be finite and > 0, got {v!r}")
+        self.length, self.speed, self.period = float(length), float(speed), 1.0 / rate
+        self.gains = gains or TangentialGains()
+        self._ref: RampReference | None = None
+        self._next_update = -math.inf
+        self._held = (0.0, 0.0)  # [m/s] (v_t, v_l)
+        self._estimate: tuple[float, float, float] | None = None  # (s, lateral, capture time)
+        self._resume_s = 0.0
+        self._finished_at: float | None = None
+
+    # -- reference -----------------------------------------------------------------
+    @property
+    def running(self) -> bool:
+        return self._ref is not None
+
+    @property
+    def resume_point(self) -> float:
+        """Arc length [m] where the next :meth:`start` without ``s0`` begins."""
+        return self._resume_s
+
+    def start(self, t: float, s0: float | None = None) -> None:
+        """(Re)start the reference at time ``t`` [s] from ``s0`` [m] (default: :attr:`resume_point`)."""
+        s0 = self._resume_s if s0 is None else s0
+        s0 = min(max(float(s0), 0.0), self.length)
+        self._ref = RampReference(t, s0, self.length, self.speed, self.gains.ramp_time)
+        self._next_update = t
+        self._finished_at = None
+
+    def pause(self, t: float) -> float:
+        """Stop the reference (the command becomes 0); returns the resume point [m].
+
+        The resume point is the smaller of the reference and the estimated
+        progress, so a lost stretch is re-cleaned rather than skipped.
+        """
+        if self._ref is not None:
+            s = self._ref.position(t)
+            if self._estimate is not None:
+                s = min(s, self.progress)
+            self._resume_s = s
+        self._ref = None
+        self._held = (0.0, 0.0)
+        return self._resume_s
+
+    def reference(self, t: float) -> tuple[float, float]:
+        """``(s_task, ṡ_task)`` at ``t`` [m, m/s] (the resume point and 0 while paused)."""
+        if self._ref is None:
+            return self._resume_s, 0.0
+        return self._ref.position(t), self._ref.velocity(t)
+
+    # -- estimate ------------------------------------------------------------------
+    def observe(self, s: float, lateral: float, capture_time: float) -> None:
+        """A tip estimate in stroke coordinates ``(s, lateral)`` [m] captured at ``capture_time`` [s]."""
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in (s, lateral, capture_time)):
+            return  # a missing or broken estimate is simply not used
+        if self._estimate is None or capture_time > self._estimate[2]:
+            self._estimate = (float(s), float(lateral), float(capture_time))
+
+    @property
+    def progress(self) -> float:
+        """Estimated arc length along the stroke, clipped to ``[0, L]`` [m] (0 before any estimate)."""
+        if self._estimate is None:
+            return 0.0
+        return min(max(self._estimate[0], 0.0), self.length)
+
+    def done(self, t: float) -> str | None:
+        """Why the stroke is complete at ``t`` (``None`` while not)."""
+        if self._ref is None or not self._ref.finished(t):
+            return None
+        if self._finished_at is None:
+            self._finished_at = t
+        if self._estimate is not None and self.progress >= self.length - self.gains.end_tolerance:
+            return f"end of stroke reached (progress {self.progress:.3f} of {self.length:.3f} m)"
+        if t - self._finished_at >= self.gains.end_timeout:
+            return (
+                f"reference at the end for {self.gains.end_timeout:.1f} s, estimated progress "
+                f"{self.progress:.3f} of {self.length:.3f} m"
+            )
+        return None
+
+    # -- command -------------------------------------------------------------------
+    def update(self, t: float) -> tuple[float, float]:
+        """``(v_t, v_l)`` [m/s] at ``t``: recomputed at the loop rate, held in between."""
+        if self._ref is None:
+            return 0.0, 0.0
+        if t + 1e-9 < self._next_update:
+            return self._held
+        g, ref = self.gains, self._ref
+        feedforward = (ref.position(t + self.period) - ref.position(t)) / self.period
+        v_t, v_l = feedforward, 0.0
+        est = self._estimate
+        if est is not None and t - est[2] <= g.max_estimate_age:
+            s_hat, l_hat, t_meas = est
+            s_cmp = ref.position(t_meas) if g.compensate_latency else ref.position(t)
+            v_t += g.gain * (s_cmp - s_hat)
+            v_l = -g.lateral_gain * l_hat
+        cap = g.speed_cap_factor * self.speed
+        self._held = (min(max(v_t, -cap), cap), min(max(v_l, -cap), cap))
+        while self._next_update <= t + 1e-9:
+            self._next_update += self.period
+        return self._held

@@ -1,0 +1,110 @@
+"""Tangential loop: reference ramps, zero-order hold, tracking from noisy delayed estimates, resume."""
+
+import numpy as np
+import pytest
+from control_kit import DelayedCamera
+
+from control.errors import ControlError
+from control.tangential import RampReference, TangentialGains, TangentialLoop
+
+DT = 0.002  # [s] control tick
+
+
+def _track(gains=None, L=1.0, V=0.05, lat0=0.02, s0=-0.01, latency=0.05, noise=0.005, seed=0, t_max=40.0):
+    """Tip moves exactly as commanded; camera 10 Hz. Returns (done reason, history [t, s, s_ref, l, v_t])."""
+    loop = TangentialLoop(L, V, 10.0, gains)
+    cam = DelayedCamera(10.0, latency, noise, seed)
+    s, lat, hist, reason = s0, lat0, [], None
+    loop.start(0.0, 0.0)
+    for i in range(int(t_max / DT)):
+        t = i * DT
+        est = cam.tick(t, [s, lat])
+        if est is not None:
+            loop.observe(est[0][0], est[0][1], est[1])
+        v_t, v_l = loop.update(t)
+        hist.append((t, s, loop.reference(t)[0], lat, v_t))
+        reason = loop.done(t)
+        if reason:
+            break
+        s += v_t * DT
+        lat += v_l * DT
+    return reason, loop, np.array(hist)
+
+
+def test_ramp_reference_profile():
+    ref = RampReference(t0=1.0, s0=0.2, length=1.2, speed=0.05, ramp_time=1.0)
+    t = np.linspace(0.0, 30.0, 30001)
+    s = np.array([ref.position(x) for x in t])
+    v = np.array([ref.velocity(x) for x in t])
+    assert s[0] == pytest.approx(0.2) and s[-1] == pytest.approx(1.2)
+    assert np.all(np.diff(s) >= -1e-12) and np.all(s <= 1.2 + 1e-12)
+    assert v[t < 1.0].max() == 0.0 and ref.velocity(1.0 + 1e-6) < 1e-6  # starts from rest
+    assert ref.velocity(2.0) == pytest.approx(0.05) and v.max() == pytest.approx(0.05)
+    np.testing.assert_allclose(np.gradient(s, t)[1:-1], v[1:-1], atol=2e-4)  # velocity is ds/dt
+    assert ref.duration == pytest.approx(1.0 / 0.05 + 1.0)  # cruise + one ramp's worth of lost time
+    short = RampReference(0.0, 0.0, 0.01, 0.05, 1.0)  # too short for full ramps: lower peak speed
+    assert short.speed == pytest.approx(0.01) and short.position(2.0) == pytest.approx(0.01)
+
+
+def test_command_is_held_between_updates():
+    loop = TangentialLoop(1.0, 0.05, 10.0)
+    loop.start(0.0)
+    rng = np.random.default_rng(1)
+    cmds = []
+    for i in range(500):
+        t = i * DT
+        loop.observe(rng.normal(loop.reference(t)[0], 0.01), rng.normal(0, 0.01), t - 0.05)
+        cmds.append(loop.update(t)[0])
+    cmds = np.array(cmds).reshape(-1, 50)  # 50 ticks = 0.1 s per update
+    assert np.all(cmds == cmds[:, :1])
+    assert len(np.unique(cmds[:, 0])) == cmds.shape[0]
+
+
+def test_tracks_a_stroke_from_noisy_delayed_estimates():
+    reason, loop, h = _track()
+    assert reason is not None and "end of stroke" in reason
+    assert loop.progress >= 1.0 - 0.01
+    t, s, s_ref, lat = h[:, 0], h[:, 1], h[:, 2], h[:, 3]
+    err = s - s_ref
+    assert np.sqrt(np.mean(err[t > 2.0] ** 2)) < 0.003  # [m] RMS along the stroke
+    assert np.max(np.abs(err)) < 0.012  # includes the initial 1 cm offset
+    assert np.max(np.abs(lat[t > 8.0])) < 0.006  # 2 cm lateral offset corrected to the noise level
+    assert np.max(s) < 1.0 + 0.006  # no run-off past the face edge
+    assert np.max(np.abs(h[:, 4])) <= 2 * 0.05 + 1e-12
+
+
+def test_latency_compensation_removes_the_lead():
+    def mean_lead(compensate):
+        _, _, h = _track(
+            TangentialGains(compensate_latency=compensate), lat0=0.0, s0=0.0, noise=0.0, latency=0.1
+        )
+        cruise = (h[:, 0] > 4.0) & (h[:, 0] < 16.0)
+        return np.mean(h[cruise, 1] - h[cruise, 2])
+
+    assert abs(mean_lead(True)) < 0.0005
+    assert mean_lead(False) > 0.004  # the uncompensated loop runs ahead by about v * (latency + hold)
+
+
+def test_pause_and_resume_where_it_stopped():
+    loop = TangentialLoop(1.0, 0.05, 10.0)
+    loop.start(0.0)
+    for i in range(int(6.0 / DT)):
+        t = i * DT
+        loop.observe(loop.reference(t)[0] + 0.004, 0.0, t)  # estimate 4 mm ahead of the reference
+        loop.update(t)
+    s_ref = loop.reference(6.0)[0]
+    resume = loop.pause(6.0)
+    assert resume == pytest.approx(s_ref, abs=1e-3)  # min(reference, progress): the reference here
+    assert loop.update(6.5) == (0.0, 0.0)
+    loop.start(10.0)
+    assert loop.reference(10.0) == pytest.approx((resume, 0.0))
+    assert loop.reference(20.0)[0] > resume
+
+
+def test_bad_settings_raise():
+    with pytest.raises(ControlError):
+        TangentialLoop(0.0, 0.05, 10.0)
+    with pytest.raises(ControlError):
+        TangentialGains(gain=-1.0)
+    with pytest.raises(ControlError):
+        TangentialGains(speed_cap_factor=0.5)
