@@ -1,0 +1,370 @@
+r"""Drive legs between stances: Reeds-Shepp paths that keep the rover footprint free.
+
+A leg is planned in OMPL's Reeds-Shepp state space (``robot.turning_radius``),
+with :class:`planner.collision.FootprintChecker` as validity checker:
+
+1. the direct Reeds-Shepp curve between the two poses is sampled and checked
+   in one vectorised call (most legs on open ground need nothing else);
+2. otherwise RRT-Connect searches (OMPL RNG seeded per leg, stopped on the
+   first exact solution or after ``max_iterations``), OMPL's
+   ``reduceVertices`` shortens it with a fixed step count, then a greedy
+   deterministic shortcut replaces runs of waypoints by single Reeds-Shepp
+   curves where those are free.
+
+The result is sampled along each Reeds-Shepp curve at equal arc length, at
+most ``step`` apart (default ``min(0.1, 0.1 * turning_radius)`` [m], so
+consecutive entries are at most 0.1 m and 0.1 rad apart, half the limits of
+``spec/plan.md``), and every entry is re-checked with the checker.
+``DrivePath.length`` is the polyline length of the ``(x, y)`` entries, which a
+checker can recompute; with this sampling it is within
+:math:`(\Delta s/\rho)^2/24` (relative, :math:`<5\cdot10^{-4}`) of the
+Reeds-Shepp curve length.
+
+Determinism: the same inputs and ``seed`` give byte-identical paths (the
+search uses no time limit unless it runs out of iterations; RNG seeds come
+from ``seed``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from control.errors import LunarsweepError
+from planner.collision import FootprintChecker
+from wbc.params import RobotParams
+
+MAX_STEP = 0.25  # [m] spec limit between consecutive entries
+MAX_TURN = 0.2  # [rad] spec limit between consecutive entries
+
+
+class DriveError(LunarsweepError):
+    """No collision-free drive path exists (or none was found) between two poses."""
+
+
+@dataclass(frozen=True)
+class DrivePath:
+    """One drive leg.
+
+    Attributes:
+        path: base poses (K, 3) ``[x, y, yaw]`` [m, m, rad]; the first and last
+            rows equal the requested endpoint poses exactly.
+        length: polyline length of ``path[:, :2]`` [m].
+        method: ``"direct"`` (one Reeds-Shepp curve) or ``"search"`` (RRT-Connect + shortcut).
+        waypoints: poses (M, 3) joined by single Reeds-Shepp curves (M = 2 for ``"direct"``).
+    """
+
+    path: np.ndarray
+    length: float
+    method: str
+    waypoints: np.ndarray
+
+
+def wrap(a: np.ndarray | float) -> np.ndarray | float:
+    """Wrap angles to ``[-pi, pi)`` [rad]."""
+    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def polyline_length(path: np.ndarray) -> float:
+    """Length [m] of the ``(x, y)`` polyline of a pose sequence (K, 3)."""
+    d = np.diff(np.asarray(path, dtype=float)[:, :2], axis=0)
+    return float(np.hypot(d[:, 0], d[:, 1]).sum())
+
+
+def leg_seed(seed: int, leg: int) -> int:
+    """A positive 31-bit RNG seed for leg ``leg`` derived from the global ``seed`` (OMPL refuses 0)."""
+    h = (int(seed) * 0x9E3779B1 + (int(leg) + 1) * 0x85EBCA77) & 0xFFFFFFFF
+    h ^= h >> 15
+    h = (h * 0x2C1B3C6D) & 0xFFFFFFFF
+    h ^= h >> 12
+    return int(h % 0x7FFFFFFE) + 1
+
+
+class _RSSpace:
+    """A Reeds-Shepp state space and three scratch states; kept local to one plan_drive call."""
+
+    def __init__(self, radius: float, bounds) -> None:
+        import ompl.base as ob
+
+        self.ob = ob
+        self.space = ob.ReedsSheppStateSpace(float(radius))
+        b = ob.RealVectorBounds(2)
+        (xmin, xmax), (ymin, ymax) = bounds
+        b.setLow(0, float(xmin))
+        b.setHigh(0, float(xmax))
+        b.setLow(1, float(ymin))
+        b.setHigh(1, float(ymax))
+        self.space.setBounds(b)
+        self.radius = float(radius)  # [m]
+        self.a, self.b, self.o = self.space.allocState(), self.space.allocState(), self.space.allocState()
+
+    @staticmethod
+    def set(state, pose) -> None:
+        state.setX(float(pose[0]))
+        state.setY(float(pose[1]))
+        state.setYaw(float(wrap(float(pose[2]))))  # OMPL's SO(2) bounds are [-pi, pi)
+
+    def distance(self, p, q) -> float:
+        self.set(self.a, p)
+        self.set(self.b, q)
+        return float(self.space.distance(self.a, self.b))
+
+    def _pose(self, t: float) -> tuple[float, float, float]:
+        o = self.o
+        self.space.interpolate(self.a, self.b, t, o)
+        return o.getX(), o.getY(), o.getYaw()
+
+    def _direction(self, t: float, dt: float) -> float:
+        """Sign of the motion (+1 forward, -1 reverse) between t and t + dt (dt may be negative)."""
+        x0, y0, yaw0 = self._pose(t)
+        x1, y1, _ = self._pose(t + dt)
+        return math.copysign(1.0, ((x1 - x0) * math.cos(yaw0) + (y1 - y0) * math.sin(yaw0)) * dt)
+
+    def _cusps(self, t0: float, t1: float, d: float, depth: int = 0) -> list[float]:
+        """Parameters of the cusps (motion reversals) in ``[t0, t1]`` of the current curve of length d."""
+        dt = 1e-9 / max(d, 1.0)
+        s0 = self._direction(t0, dt)
+        s1 = self._direction(t1, -dt)
+        if s0 != s1:
+            lo, hi = t0, t1
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if self._direction(mid, dt) == s0:
+                    lo = mid
+                else:
+                    hi = mid
+                if hi - lo < 1e-13:
+                    break
+            return [0.5 * (lo + hi)]
+        if depth >= 2:
+            return []
+        ts = np.linspace(t0, t1, 9)
+        out: list[float] = []
+        for a, b in zip(ts[:-1], ts[1:], strict=True):
+            out += self._cusps(float(a), float(b), d, depth + 1)
+        return out
+
+    def sample(self, p, q, step: float) -> tuple[np.ndarray, float]:
+        """Poses along the Reeds-Shepp curve p -> q, at most ``step`` [m] of arc apart, and its length [m].
+
+        The cusps (motion reversals) are sample points, and between them the
+        samples are at equal arc length, so the heading change between
+        consecutive entries never exceeds the arc length over the turning
+        radius. The first and last rows are ``p`` and ``q`` as given.
+        """
+        self.set(self.a, p)
+        self.set(self.b, q)
+        d = float(self.space.distance(self.a, self.b))
+        n = max(1, math.ceil(d / step - 1e-9))
+        pts = np.array([p] + [self._pose(i / n) for i in range(1, n)] + [q], dtype=float)
+        # intervals whose heading change exceeds what a forward (or reverse) arc allows contain a cusp
+        rho = self.radius
+        dd = np.diff(pts, axis=0)
+        chord = np.hypot(dd[:, 0], dd[:, 1])
+        bad = np.flatnonzero(np.abs(wrap(dd[:, 2])) > chord / rho * (1.0 + 1e-3) + 1e-12)
+        if not len(bad):
+            return pts, d
+        cusps: list[float] = []
+        for k in bad:
+            cusps += self._cusps(k / n, (k + 1) / n, d)
+        breaks = [0.0] + sorted(c for c in cusps if 0.0 < c < 1.0) + [1.0]
+        ts: list[float] = [0.0]
+        for a, b in zip(breaks[:-1], breaks[1:], strict=True):
+            m = max(1, math.ceil((b - a) * d / step - 1e-9))
+            ts += [a + (b - a) * i / m for i in range(1, m + 1)]
+        ts[-1] = 1.0
+        pts = np.array([p] + [self._pose(t) for t in ts[1:-1]] + [q], dtype=float)
+        return pts, d
+
+
+def _chain(rs: _RSSpace, waypoints: np.ndarray, step: float) -> np.ndarray:
+    parts = [rs.sample(waypoints[i], waypoints[i + 1], step)[0] for i in range(len(waypoints) - 1)]
+    return np.vstack([parts[0]] + [p[1:] for p in parts[1:]])
+
+
+def _check_spacing(path: np.ndarray) -> None:
+    d = np.diff(path, axis=0)
+    ds = np.hypot(d[:, 0], d[:, 1])
+    dyaw = np.abs(wrap(d[:, 2]))
+    if len(d) and (ds.max() > MAX_STEP or dyaw.max() > MAX_TURN):
+        raise DriveError(
+            f"internal error: drive path spacing {ds.max():.3f} m / {dyaw.max():.3f} rad exceeds "
+            f"{MAX_STEP} m / {MAX_TURN} rad"
+        )
+
+
+def plan_drive(
+    from_pose,
+    to_pose,
+    checker: FootprintChecker,
+    robot: RobotParams,
+    bounds,
+    seed: int,
+    *,
+    step: float | None = None,
+    max_iterations: int = 20_000,
+    resolution: float = 0.04,
+    time_limit: float = 30.0,
+) -> DrivePath:
+    """Plan one collision-free Reeds-Shepp drive from ``from_pose`` to ``to_pose``.
+
+    Args:
+        from_pose: start base pose ``(x, y, yaw)`` [m, m, rad].
+        to_pose: goal base pose ``(x, y, yaw)`` [m, m, rad].
+        checker: footprint checker of the scenario (bounds, keep-outs, panel footprints).
+        robot: robot parameters (``turning_radius`` [m]).
+        bounds: ``((xmin, xmax), (ymin, ymax))`` [m], the sampling region of the search
+            (``site.bounds``).
+        seed: RNG seed of this leg (e.g. :func:`leg_seed` of the plan seed and the leg index).
+        step: largest arc length between output entries [m]; default
+            ``min(0.1, 0.1 * turning_radius)``; at most ``min(0.25, 0.2 * turning_radius)``.
+        max_iterations: RRT-Connect iteration cap; reaching it raises :class:`DriveError`.
+        resolution: motion validation resolution of the search [m] along the curve.
+        time_limit: wall-clock safety cap of one search [s]; a search that hits it
+            raises :class:`DriveError` (set it so it never binds, for determinism).
+
+    Returns:
+        The :class:`DrivePath`.
+
+    Raises:
+        DriveError: an endpoint is not free, or no path was found.
+    """
+    p0 = np.array(from_pose, dtype=float).reshape(3)
+    p1 = np.array(to_pose, dtype=float).reshape(3)
+    r = float(robot.turning_radius)
+    if not (np.isfinite(p0).all() and np.isfinite(p1).all()):
+        raise DriveError(f"drive endpoints must be finite, got {p0.tolist()} -> {p1.tolist()}")
+    ds_max = min(MAX_STEP, MAX_TURN * r)
+    step = min(0.1, 0.1 * r) if step is None else float(step)
+    if not (0.0 < step <= ds_max + 1e-12):
+        raise ValueError(f"step must be in (0, {ds_max:.4g}] m for turning radius {r} m, got {step}")
+    for name, p in (("start", p0), ("goal", p1)):
+        if not checker.free(p[None])[0]:
+            raise DriveError(
+                f"drive {name} pose (x={p[0]:.3f} m, y={p[1]:.3f} m, yaw={p[2]:.3f} rad) is not free: "
+                f"the rover footprint collides with {', '.join(checker.colliding(p))}"
+            )
+    rs = _RSSpace(r, bounds)
+    if np.array_equal(p0, p1):
+        path = np.vstack([p0, p1])
+        return DrivePath(path=path, length=0.0, method="direct", waypoints=path.copy())
+    # 1. direct Reeds-Shepp curve
+    path, _ = rs.sample(p0, p1, step)
+    if checker.free(path).all():
+        _check_spacing(path)
+        return DrivePath(
+            path=path, length=polyline_length(path), method="direct", waypoints=np.vstack([p0, p1])
+        )
+    # 2. search
+    waypoints = _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit)
+    waypoints = _shortcut(rs, waypoints, checker, step)
+    path = _chain(rs, waypoints, step)
+    path[0], path[-1] = p0, p1
+    bad = np.flatnonzero(~checker.free(path))
+    if len(bad):
+        i = int(bad[0])
+        raise DriveError(
+            f"drive {p0.tolist()} -> {p1.tolist()}: the searched path collides at entry {i} "
+            f"{path[i].tolist()} with {', '.join(checker.colliding(path[i]))}; retry with a finer "
+            f"resolution (now {resolution} m)"
+        )
+    _check_spacing(path)
+    return DrivePath(path=path, length=polyline_length(path), method="search", waypoints=waypoints)
+
+
+def _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit) -> np.ndarray:
+    """RRT-Connect in the Reeds-Shepp space, seeded, then OMPL reduceVertices (fixed steps)."""
+    import ompl.geometric as og
+    import ompl.util as ou
+
+    ob = rs.ob
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(int(seed) if int(seed) > 0 else 1)
+    space = rs.space
+    si = ob.SpaceInformation(space)
+    free_one = checker.free_one
+    si.setStateValidityChecker(lambda s: free_one(s.getX(), s.getY(), s.getYaw()))
+    space.setup()
+    space.setLongestValidSegmentFraction(min(1.0, resolution / space.getMaximumExtent()))
+    si.setup()
+    pdef = ob.ProblemDefinition(si)
+    start, goal = space.allocState(), space.allocState()
+    rs.set(start, p0)
+    rs.set(goal, p1)
+    pdef.setStartAndGoalStates(start, goal, 1e-9)
+    planner = og.RRTConnect(si)
+    planner.setRange(max(4.0 * r, 2.0))  # [m]
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    count = [0]
+
+    def stop() -> bool:
+        count[0] += 1
+        return count[0] > max_iterations
+
+    ptc = ob.plannerOrTerminationCondition(
+        ob.PlannerTerminationCondition(stop), ob.timedPlannerTerminationCondition(float(time_limit))
+    )
+    planner.solve(ptc)
+    if not pdef.hasExactSolution():
+        reason = "iteration cap" if count[0] > max_iterations else f"time limit {time_limit} s"
+        raise DriveError(
+            f"no collision-free drive found from (x={p0[0]:.2f}, y={p0[1]:.2f}, yaw={p0[2]:.2f}) to "
+            f"(x={p1[0]:.2f}, y={p1[1]:.2f}, yaw={p1[2]:.2f}) within the {reason} "
+            f"({max_iterations} RRT-Connect iterations, turning radius {r} m): the goal may be enclosed "
+            "by obstacles or reachable only through gaps narrower than the rover footprint"
+        )
+    path = pdef.getSolutionPath()
+    simplifier = og.PathSimplifier(si)
+    simplifier.reduceVertices(path, 200, 50, 0.33)
+    simplifier.collapseCloseVertices(path, 100, 30)
+    n = path.getStateCount()
+    pts = np.array(
+        [[path.getState(i).getX(), path.getState(i).getY(), path.getState(i).getYaw()] for i in range(n)]
+    )
+    pts[0], pts[-1] = p0, p1
+    return pts
+
+
+def _shortcut(
+    rs: _RSSpace,
+    waypoints: np.ndarray,
+    checker: FootprintChecker,
+    step: float,
+    spacing: float = 0.5,
+    passes: int = 3,
+) -> np.ndarray:
+    """Deterministic shortcutting of a free chain of Reeds-Shepp curves.
+
+    Each pass places waypoints every ``spacing`` [m] along the current chain,
+    then walks it greedily: from the current waypoint, jump to the farthest
+    later one that a single free Reeds-Shepp curve reaches. Stops when a pass
+    no longer shortens the chain.
+    """
+    best = waypoints
+    best_len = _chain_length(rs, best)
+    for _ in range(passes):
+        dense = _chain(rs, best, spacing)
+        out = [dense[0]]
+        i, n = 0, len(dense)
+        while i < n - 1:
+            j = n - 1
+            while j > i + 1:
+                seg, _ = rs.sample(dense[i], dense[j], step)
+                if checker.free(seg).all():
+                    break
+                j -= 1
+            out.append(dense[j])
+            i = j
+        cand = np.array(out)
+        cand_len = _chain_length(rs, cand)
+        if cand_len >= best_len - 1e-6:
+            break
+        best, best_len = cand, cand_len
+    return best
+
+
+def _chain_length(rs: _RSSpace, waypoints: np.ndarray) -> float:
+    return float(sum(rs.distance(waypoints[i], waypoints[i + 1]) for i in range(len(waypoints) - 1)))
