@@ -159,27 +159,30 @@ def _line_of(value: object, fallback: int | None) -> int | None:
     return value.line if isinstance(value, (_Map, _Seq)) else fallback
 
 
-def _show(value: object) -> str:
-    """A short YAML-like rendering of a value for messages."""
+def _show(value: object, depth: int = 0) -> str:
+    """A short YAML-like rendering of a value for messages (nested containers abbreviated)."""
     if value is None:
-        return "null (empty)"
+        return "null (empty)" if depth == 0 else "null"
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        text = repr(value)
+        text = repr(value[:100])
     elif isinstance(value, float):
         text = f"{value:g}" if math.isfinite(value) else ("nan" if math.isnan(value) else repr(value))
+    elif isinstance(value, (dict, list)) and depth >= 2:
+        text = "{...}" if isinstance(value, dict) else "[...]"
     elif isinstance(value, dict):
+        keys = list(value)
         text = (
             "a mapping {"
-            + ", ".join(_show(k) for k in list(value)[:5])
-            + ("" if len(value) <= 5 else ", ...")
+            + ", ".join(_show(k, depth + 1) for k in keys[:5])
+            + (", ..." * (len(keys) > 5))
             + "}"
         )
     elif isinstance(value, list):
-        text = "[" + ", ".join(_show(v) for v in value[:6]) + ("" if len(value) <= 6 else ", ...") + "]"
+        text = "[" + ", ".join(_show(v, depth + 1) for v in value[:6]) + (", ..." * (len(value) > 6)) + "]"
     else:
-        text = str(value)
+        text = str(value)[:100]
     return text if len(text) <= 80 else text[:77] + "..."
 
 
@@ -846,8 +849,8 @@ def _shape(points: np.ndarray):
 
 
 def _overlaps(a, b) -> bool:
-    """Interiors intersect (touching along an edge or at a point is allowed)."""
-    return bool(a.intersects(b) and not a.touches(b))
+    """Closed sets intersect: touching counts, as in :mod:`planner.collision`."""
+    return bool(a.intersects(b))
 
 
 def rover_footprint(pose: tuple[float, float, float], robot: RobotParams) -> np.ndarray:
@@ -874,7 +877,7 @@ def _check_start(c: _Checker, site: dict, robot: RobotParams, panels: list[Panel
         )
         return
     fp = Polygon(rover_footprint(site["start"], robot))
-    if not box(x0, y0, x1, y1).buffer(_TOL).covers(fp):
+    if not box(x0, y0, x1, y1).covers(fp):
         c.add(
             line,
             "site.start",
@@ -886,7 +889,7 @@ def _check_start(c: _Checker, site: dict, robot: RobotParams, panels: list[Panel
             c.add(
                 line,
                 "site.start",
-                f"the rover footprint at the start pose overlaps keep-out {ko.name!r}; "
+                f"the rover footprint at the start pose overlaps or touches keep-out {ko.name!r}; "
                 "expected a start clear of every site.keep_out polygon",
             )
     for p in panels:
@@ -894,7 +897,7 @@ def _check_start(c: _Checker, site: dict, robot: RobotParams, panels: list[Panel
             c.add(
                 line,
                 "site.start",
-                f"the rover footprint at the start pose overlaps the ground footprint of "
+                f"the rover footprint at the start pose overlaps or touches the ground footprint of "
                 f"panel {p.id!r}; expected a start clear of every panel footprint",
             )
 
@@ -970,7 +973,7 @@ def validate_document(data: object, file: str) -> Scenario:
         _check_start(c, site, robot, panels)
 
     if c.problems:
-        raise ScenarioError(c.problems)
+        raise ScenarioError(sorted(c.problems, key=lambda p: p.line or 0))  # stable: file order
     return Scenario(
         name=name,
         site=Site(

@@ -54,7 +54,7 @@ def test_bad_file_is_refused(path: Path, capsys):
     # the parser knows where every problem of a readable file is
     assert all(p.group("line") is not None for p in parsed), err
     if marked_line is not None:
-        assert int(hits[0].group("line")) == marked_line, err
+        assert marked_line in [int(h.group("line")) for h in hits], err
 
 
 def _independent_counts(path: Path) -> tuple[str, int, float]:

@@ -282,3 +282,39 @@ def test_random_mutations_never_escape_as_other_errors(tmp_path):
             refused += 1
             assert all(p.line is not None for p in exc.problems)
     assert refused > 100
+
+
+def test_start_check_agrees_with_the_footprint_checker(tmp_path):
+    """The loader refuses a start exactly when planner.collision says the start pose is not free."""
+    from planner.collision import FootprintChecker
+
+    raw = yaml.safe_load((ROOT / "scenarios" / "mixed_site.yaml").read_text())
+    checker = FootprintChecker(load_scenario(ROOT / "scenarios" / "mixed_site.yaml"))
+    rng = np.random.default_rng(5)
+    targets = [(9.0, 0.0), (15.0, 8.0), (24.0, 0.0), (17.0, -9.0), (-4.5, 0.0), (21.0, 8.8)]
+    outcomes = set()
+    for trial in range(60):
+        tx, ty = targets[trial % len(targets)]
+        x, y = tx + rng.normal(0, 1.5), ty + rng.normal(0, 1.5)
+        yaw = rng.uniform(-180, 180)
+        doc = copy.deepcopy(raw)
+        doc["site"]["start"] = {"x": float(x), "y": float(y), "yaw_deg": float(yaw)}
+        f = _write(tmp_path, doc, f"start{trial}.yaml")
+        try:
+            load_scenario(f)
+            accepted = True
+        except ScenarioError as exc:
+            assert all(p.path == "site.start" for p in exc.problems), str(exc)
+            accepted = False
+        assert accepted == bool(checker.free(np.array([[x, y, math.radians(yaw)]]))[0]), (x, y, yaw)
+        outcomes.add(accepted)
+    assert outcomes == {True, False}
+
+
+def test_start_touching_a_panel_footprint_is_refused(tmp_path):
+    raw = yaml.safe_load((ROOT / "scenarios" / "vsat_pair.yaml").read_text())
+    raw["site"]["start"] = {"x": 12.0 - 0.8, "y": -4.0, "yaw_deg": 0.0}  # front edge on the blanket's face
+    with pytest.raises(ScenarioError, match="VSAT-1"):
+        load_scenario(_write(tmp_path, raw))
+    raw["site"]["start"]["x"] = 12.0 - 0.81
+    load_scenario(_write(tmp_path, raw))
