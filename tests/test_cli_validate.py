@@ -146,6 +146,20 @@ def test_help_of_every_subcommand_has_examples(capsys):
         assert "e.g." in text or "example" in text
 
 
+def test_every_flag_help_has_an_example():
+    import argparse
+
+    from planner.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, p in [("lunarsweep", parser), *sub.choices.items()]:
+        for action in p._actions:
+            if isinstance(action, (argparse._HelpAction, argparse._SubParsersAction)):
+                continue
+            assert action.help and "e.g." in action.help, f"{name} {action.dest}: help without an example"
+
+
 def test_usage_error_exits_2(capsys):
     assert main(["validate"]) == 2
     assert main(["frobnicate"]) == 2
