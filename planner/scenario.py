@@ -76,6 +76,9 @@ class ScenarioError(InputError):
         self.problems = list(problems)
         super().__init__("\n".join(str(p) for p in self.problems))
 
+    def __reduce__(self):  # keep the problems across pickling (worker processes)
+        return (type(self), (self.problems,))
+
 
 # --------------------------------------------------------------------------- YAML with line numbers
 

@@ -318,3 +318,14 @@ def test_start_touching_a_panel_footprint_is_refused(tmp_path):
         load_scenario(_write(tmp_path, raw))
     raw["site"]["start"]["x"] = 12.0 - 0.81
     load_scenario(_write(tmp_path, raw))
+
+
+def test_scenario_error_survives_pickling(tmp_path):
+    import pickle
+
+    doc = copy.deepcopy(MINI)
+    doc["panels"][0]["width"] = -1
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(_write(tmp_path, doc))
+    again = pickle.loads(pickle.dumps(info.value))
+    assert again.problems == info.value.problems and str(again) == str(info.value)
