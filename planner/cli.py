@@ -52,7 +52,7 @@ def _add_validate(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from planner.scenario import load_scenario  # noqa: PLC0415 (keeps `--help` fast)
+    from planner.scenario import load_scenario  # imported here: keeps `--help` fast
 
     status = EXIT_OK
     for file in args.files:
