@@ -2,8 +2,8 @@
 # (lower edge 1.5 m above the ground, top at 9.5 m), standing side by side
 # east of a lander whose keep-out sits between the rover's start and the
 # blankets. Lunar gravity, the default rover with its 10 m boom: the top
-# corners are reached from stances about 5 m in front of each blanket
-# (pitch ~58 deg, extension ~9.6 m, wrist alignment < 60 deg).
+# corners are reached from stances with the pivot about 5 m in front of each
+# blanket (pitch ~56 deg, extension ~9.6 m, wrist alignment ~59 deg < 60).
 format: lunarsweep.scenario/1
 name: vsat-pair
 description: Two 4 m x 8 m vertical blankets facing west, a lander keep-out between start and array.
