@@ -1,0 +1,173 @@
+r"""Reachability stage: can the pad hold a face point from a base pose?
+
+A point ``p`` on a face with outward normal ``n`` is reachable from base
+pose ``(x, y, yaw)`` when the closed-form RRP inverse kinematics
+(:func:`wbc.kinematics.inverse`) gives joints inside the limits, the boom
+axis is within ``wrist_alignment`` of the inward normal ``-n``
+(:func:`wbc.kinematics.alignment_angle`), and the spec's centre-of-pressure
+margin (:func:`wbc.stability.stability_margin`) with the face pushing
+``force · n`` on the pad is at least ``robot.stability_margin``. The planner
+also asks for the same margin with no contact force (the boom's own weight,
+during approach and lift-off), which the spec does not require but the
+mission needs.
+
+Every check keeps a small safety distance :data:`SAFETY` inside its bound so
+that numbers rounded for the plan file still satisfy the bound.
+
+:meth:`ReachModel.check` returns a bit mask per point (0 = reachable); the
+bits name the violated constraint so that the planner can explain what it
+could not cover.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.kinematics import alignment_angle, inverse
+from wbc.params import RobotParams
+from wbc.stability import stability_margin
+
+#: safety distance kept inside every bound (rad for angles, m for lengths)
+SAFETY = 1e-5
+
+EXT_MAX = 1  #: farther than the maximum extension
+EXT_MIN = 2  #: closer than the minimum extension
+PITCH_MAX = 4  #: above the upper pitch limit
+PITCH_MIN = 8  #: below the lower pitch limit
+YAW = 16  #: outside the boom yaw limits
+ALIGN = 32  #: boom axis too far from the face's inward normal
+STABILITY = 64  #: stability margin too small at the mission force
+STABILITY_FREE = 128  #: stability margin too small with no contact force
+
+#: the bits in the order used to explain failures
+ALL_BITS = (EXT_MAX, EXT_MIN, PITCH_MAX, PITCH_MIN, YAW, ALIGN, STABILITY, STABILITY_FREE)
+
+
+class ReachModel:
+    """Vectorised point reachability for one robot, gravity and contact force.
+
+    Args:
+        robot: robot settings.
+        gravity: [m/s^2].
+        force: commanded normal contact force [N].
+        safety: distance kept inside every bound.
+    """
+
+    def __init__(self, robot: RobotParams, gravity: float, force: float, safety: float = SAFETY):
+        self.robot = robot
+        self.gravity = float(gravity)
+        self.force = float(force)
+        self.safety = float(safety)
+        self.lower = np.asarray(robot.joint_lower, dtype=float) + safety
+        self.upper = np.asarray(robot.joint_upper, dtype=float) - safety
+        self.max_align = robot.wrist_alignment - safety
+        self.min_margin = robot.stability_margin + safety
+
+    def joints(self, base: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Boom joints ``[yaw, pitch, ext]`` (..., 3) for pad points, relative to the base."""
+        return inverse(base, points, self.robot)
+
+    def margin(self, base: np.ndarray, q: np.ndarray, normals: np.ndarray, force: float | None = None
+               ) -> np.ndarray:
+        """Spec stability margin [m] at ``force`` (default: the mission force)."""
+        f = self.force if force is None else float(force)
+        return stability_margin(np.asarray(base, dtype=float)[..., 2], q, normals, f, self.robot,
+                                self.gravity)
+
+    def check(self, base: np.ndarray, points: np.ndarray, normals: np.ndarray,
+              with_margin: bool = False):
+        """Failure bits per point (0 where reachable), fast path.
+
+        Same result as :meth:`check_reference` (which calls the shared
+        :mod:`wbc.kinematics` and :mod:`wbc.stability` functions), with the
+        algebra fused: limits on pitch are compared through ``sin``, the
+        alignment through ``cos``, and both margins share their terms.
+
+        Args:
+            base: base poses ``(..., 3)`` [m, m, rad], broadcast against ``points``.
+            points: pad points on faces ``(..., 3)`` [m].
+            normals: the faces' outward normals at those points ``(..., 3)``.
+            with_margin: also return the margin at the mission force [m]
+                (meaningful where the code is 0).
+
+        Returns:
+            ``codes`` (int array), and ``margin`` when ``with_margin``.
+        """
+        r = self.robot
+        base = np.asarray(base, dtype=float)
+        points = np.asarray(points, dtype=float)
+        normals = np.asarray(normals, dtype=float)
+        x, y, yaw = base[..., 0], base[..., 1], base[..., 2]
+        c, s = np.cos(yaw), np.sin(yaw)
+        mx, my, mz = r.mount
+        # point relative to the base origin, in the base frame
+        dx, dy = points[..., 0] - x, points[..., 1] - y
+        bx, by, bz = c * dx + s * dy, -s * dx + c * dy, points[..., 2]
+        rx, ry, rz = bx - mx, by - my, bz - mz  # pivot -> point, base frame
+        horiz2 = rx * rx + ry * ry
+        ext = np.sqrt(horiz2 + rz * rz)
+        code = np.where(ext > self.upper[2], EXT_MAX, 0)
+        code |= np.where(ext < self.lower[2], EXT_MIN, 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sin_p = np.where(ext > 0, rz / ext, 0.0)
+        code |= np.where(sin_p > np.sin(self.upper[1]), PITCH_MAX, 0)
+        code |= np.where(sin_p < np.sin(self.lower[1]), PITCH_MIN, 0)
+        qyaw = np.arctan2(ry, rx)
+        code |= np.where((qyaw > self.upper[0]) | (qyaw < self.lower[0]), YAW, 0)
+        # normal in the base frame
+        nx, ny, nz = normals[..., 0], normals[..., 1], normals[..., 2]
+        nbx, nby = c * nx + s * ny, -s * nx + c * ny
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cos_a = np.where(ext > 0, -(rx * nbx + ry * nby + rz * nz) / ext, 1.0)
+        code |= np.where(cos_a < np.cos(self.max_align), ALIGN, 0)
+        # stability: pad at (bx, by, bz), boom mid-point halfway from the pivot
+        rho, mt, m0 = r.linear_density, r.tip_mass, r.mass
+        m_boom = rho * ext
+        m_all = m0 + m_boom + mt
+        cx0, cy0, _ = r.com
+        sx = m0 * cx0 + m_boom * 0.5 * (mx + bx) + mt * bx
+        sy = m0 * cy0 + m_boom * 0.5 * (my + by) + mt * by
+        g = self.gravity
+        f = self.force
+        fx, fy, fz = f * nbx, f * nby, f * nz
+        den = g * m_all - fz
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cx = (g * sx + bz * fx - bx * fz) / den
+            cy = (g * sy + bz * fy - by * fz) / den
+        hx, hy = 0.5 * r.wheelbase, 0.5 * r.track
+        margin = np.minimum(hx - np.abs(cx), hy - np.abs(cy))
+        code |= np.where((den > 0) & (margin >= self.min_margin), 0, STABILITY)
+        margin0 = np.minimum(hx - np.abs(sx / m_all), hy - np.abs(sy / m_all))
+        code |= np.where(margin0 >= self.min_margin, 0, STABILITY_FREE)
+        code = code.astype(np.int32)
+        if with_margin:
+            return code, margin
+        return code
+
+    def check_reference(self, base: np.ndarray, points: np.ndarray, normals: np.ndarray,
+                        with_margin: bool = False):
+        """Failure bits per point with the shared kinematics and stability functions.
+
+        Slower than :meth:`check`; used to verify the final plan. Arguments as there.
+        """
+        base = np.asarray(base, dtype=float)
+        points = np.asarray(points, dtype=float)
+        normals = np.asarray(normals, dtype=float)
+        q = self.joints(base, points)
+        normals = np.broadcast_to(normals, q.shape)
+        base = np.broadcast_to(base, q.shape)
+        code = np.zeros(q.shape[:-1], dtype=np.int32)
+        code |= np.where(q[..., 2] > self.upper[2], EXT_MAX, 0).astype(np.int32)
+        code |= np.where(q[..., 2] < self.lower[2], EXT_MIN, 0).astype(np.int32)
+        code |= np.where(q[..., 1] > self.upper[1], PITCH_MAX, 0).astype(np.int32)
+        code |= np.where(q[..., 1] < self.lower[1], PITCH_MIN, 0).astype(np.int32)
+        code |= np.where((q[..., 0] > self.upper[0]) | (q[..., 0] < self.lower[0]), YAW, 0).astype(np.int32)
+        ang = alignment_angle(base, q, normals)
+        code |= np.where(ang > self.max_align, ALIGN, 0).astype(np.int32)
+        m = self.margin(base, q, normals)
+        code |= np.where(~(m >= self.min_margin), STABILITY, 0).astype(np.int32)
+        m0 = self.margin(base, q, normals, force=0.0)
+        code |= np.where(~(m0 >= self.min_margin), STABILITY_FREE, 0).astype(np.int32)
+        if with_margin:
+            return code, m
+        return code

@@ -1,0 +1,150 @@
+"""Which candidate stance reaches which stroke, in whole or in part.
+
+For every face, the candidates whose boom pivot lies within reach of the
+face are evaluated on every sample point (at most
+:data:`planner.coverage.SAMPLE_STEP` apart) of every lane of the face with
+:class:`planner.reach.ReachModel`. A lane reached at every sample point is
+reached *whole*; for a lane that no candidate reaches whole, the per-point
+masks of the candidates that reach part of it are kept so that the lane can
+be split into reachable pieces.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from planner.coverage import Lane, face_point, sample_params
+from planner.field import Scenario
+from planner.reach import ReachModel
+from wbc.kinematics import pivot_position
+
+#: largest number of point evaluations per vectorised batch
+BATCH_POINTS = 400_000
+
+
+@dataclass
+class ReachTable:
+    """Reachability of lanes from candidates.
+
+    Attributes:
+        params: per lane, the along-axis sample coordinates (S,) [m].
+        whole_cand, whole_lane, whole_margin: one entry per (candidate, lane)
+            pair reached whole, with the smallest margin at the mission
+            force over the lane's samples [m].
+        partial: lane -> (candidate indices (n,), reachable mask (n, S))
+            for lanes that no candidate reaches whole.
+        near: panel -> indices of the candidates evaluated for it.
+    """
+
+    params: list[np.ndarray]
+    whole_cand: np.ndarray
+    whole_lane: np.ndarray
+    whole_margin: np.ndarray
+    partial: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    near: dict[int, np.ndarray] = field(default_factory=dict)
+
+
+def lane_points(scenario: Scenario, lane: Lane, params: np.ndarray) -> np.ndarray:
+    """Site points (S, 3) of a lane at along-axis coordinates ``params``."""
+    panel = scenario.panels[lane.panel]
+    return face_point(panel, scenario.mission.stroke_axis, lane.offset, params)
+
+
+def candidates_near(scenario: Scenario, poses: np.ndarray) -> dict[int, np.ndarray]:
+    """For every panel, the candidates whose pivot may reach some point of its face (sorted)."""
+    robot = scenario.robot
+    reach = robot.extension_limits[1]
+    out: dict[int, np.ndarray] = {}
+    if len(poses) == 0:
+        return {k: np.zeros(0, dtype=np.int64) for k in range(len(scenario.panels))}
+    pivots = pivot_position(poses, robot)[:, :2]
+    tree = cKDTree(pivots)
+    for k, panel in enumerate(scenario.panels):
+        corners = panel.corners[:, :2]
+        radius = reach + float(np.max(np.linalg.norm(corners - panel.center[:2], axis=1)))
+        idx = np.asarray(tree.query_ball_point(panel.center[:2], radius), dtype=np.int64)
+        out[k] = np.sort(idx)
+    return out
+
+
+def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, model: ReachModel,
+                      progress: Callable[[str], None] | None = None) -> ReachTable:
+    """Evaluate every lane against the candidates near its face.
+
+    Args:
+        scenario: the scenario.
+        lanes: every lane of every face (:func:`planner.coverage.face_lanes`).
+        poses: collision-free candidate base poses (M, 3).
+        model: the reachability model.
+        progress: called with a one-line status now and then.
+    """
+    params = [sample_params(-ln.half_length, ln.half_length) for ln in lanes]
+    near = candidates_near(scenario, poses)
+    by_panel: dict[int, list[int]] = {}
+    for i, ln in enumerate(lanes):
+        by_panel.setdefault(ln.panel, []).append(i)
+    w_cand: list[np.ndarray] = []
+    w_lane: list[np.ndarray] = []
+    w_margin: list[np.ndarray] = []
+    partial: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    n_panels = len(scenario.panels)
+    report_every = max(1, n_panels // 10)
+    for k, panel in enumerate(scenario.panels):
+        lane_ids = by_panel.get(k, [])
+        cands = near[k]
+        if progress is not None and n_panels >= 50 and k % report_every == 0:
+            progress(f"reachability: panel {k + 1}/{n_panels}")
+        if not lane_ids:
+            continue
+        s = params[lane_ids[0]]
+        pts = np.stack([lane_points(scenario, lanes[i], s) for i in lane_ids])  # (L, S, 3)
+        if len(cands) == 0:
+            for i in lane_ids:
+                partial[i] = (np.zeros(0, dtype=np.int64), np.zeros((0, len(s)), dtype=bool))
+            continue
+        n_l, n_s = pts.shape[:2]
+        lane_arr = np.asarray(lane_ids, dtype=np.int64)
+        # pass 1: the lane ends (and middle) decide most pairs cheaply
+        probe = pts[:, [0, n_s // 2, n_s - 1], :]  # (L, 3, 3)
+        code = model.check(poses[cands][:, None, None, :], probe[None], panel.normal)
+        maybe = np.all(code == 0, axis=2)  # (C, L)
+        ci, li = np.nonzero(maybe)
+        # pass 2: every sample of the surviving (candidate, lane) pairs
+        block = max(1, BATCH_POINTS // n_s)
+        keep = np.zeros(len(ci), dtype=bool)
+        mmin = np.full(len(ci), -np.inf)
+        for b0 in range(0, len(ci), block):
+            sl = slice(b0, b0 + block)
+            code, m = model.check(poses[cands[ci[sl]]][:, None, :], pts[li[sl]], panel.normal,
+                                  with_margin=True)
+            keep[sl] = np.all(code == 0, axis=1)
+            mmin[sl] = m.min(axis=1)
+        w_cand.append(cands[ci[keep]])
+        w_lane.append(lane_arr[li[keep]])
+        w_margin.append(mmin[keep])
+        has_whole = np.zeros(n_l, dtype=bool)
+        has_whole[li[keep]] = True
+        # pass 3: lanes that nobody reaches whole, every near candidate, every sample
+        for j in np.flatnonzero(~has_whole):
+            ok_rows = []
+            for b0 in range(0, len(cands), block):
+                cb = cands[b0:b0 + block]
+                code = model.check(poses[cb][:, None, :], pts[j][None], panel.normal)
+                ok_rows.append(code == 0)
+            ok = np.concatenate(ok_rows, axis=0)
+            some = ok[:, :-1] & ok[:, 1:]
+            rows = np.flatnonzero(some.any(axis=1))
+            partial[int(lane_arr[j])] = (cands[rows], ok[rows])
+    cat = np.concatenate
+    return ReachTable(
+        params=params,
+        whole_cand=cat(w_cand) if w_cand else np.zeros(0, dtype=np.int64),
+        whole_lane=cat(w_lane) if w_lane else np.zeros(0, dtype=np.int64),
+        whole_margin=cat(w_margin) if w_margin else np.zeros(0),
+        partial=partial,
+        near=near,
+    )

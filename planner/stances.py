@@ -1,0 +1,223 @@
+r"""Stance stage: candidate base poses around each face and a minimum set cover.
+
+Candidates (:func:`generate_candidates`) stand in front of each face, on the
+side its outward normal looks to, at several distances from the face's
+ground footprint and several lateral offsets along it. The base heading
+points at the face (so the push of the face on the pad acts along the
+wheelbase, the longer support dimension) or is turned by
+:data:`YAW_OFFSETS`. A horizontal face is approached from its four sides.
+Collision checking is the caller's job.
+
+:func:`set_cover` picks a minimum number of candidates so that every
+element (a stroke, or a piece of a stroke) is covered by at least one of
+them: exactly with a MILP (``scipy.optimize.milp``, HiGHS) for small
+instances, otherwise greedily (largest number of newly covered elements,
+ties to the lowest index) followed by removal of redundant picks, with the
+LP relaxation as a lower bound. Both are deterministic.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+from scipy.optimize import LinearConstraint, linprog, milp
+from scipy.sparse.csgraph import connected_components
+
+from planner.field import Panel, Scenario
+
+#: distances of the base origin beyond the rover's clearance from the face footprint [m]
+RADIAL_STEPS = (0.0, 0.6, 1.4, 2.4, 3.5, 4.7, 6.0, 7.4)
+#: largest lateral spacing of candidates along a face [m]
+LATERAL_STEP = 1.5
+#: base heading offsets from "facing the face" [rad]
+YAW_OFFSETS = (0.0, math.radians(30.0), -math.radians(30.0))
+#: clearance between the rover's bounding circle and the face footprint [m]
+CLEARANCE = 0.05
+#: faces with a tilt below this are treated as horizontal [rad]
+FLAT_TILT = math.radians(1.0)
+#: exact MILP on a connected component with at most this many candidate columns
+EXACT_MAX_COLUMNS = 400
+
+
+def _directions(panel: Panel) -> list[float]:
+    """Ground headings [rad] from the face toward its candidate stances."""
+    if panel.tilt < FLAT_TILT:
+        return [panel.azimuth + k * 0.5 * math.pi for k in range(4)]
+    return [panel.azimuth]
+
+
+def panel_candidates(panel: Panel, footprint: tuple[float, float], mount_x: float,
+                     reach: float) -> np.ndarray:
+    """Candidate base poses (K, 3) in front of one face [m, m, rad]."""
+    half_diag = 0.5 * math.hypot(footprint[0], footprint[1])
+    centre = panel.center[:2]
+    fp = panel.footprint
+    out = []
+    for heading in _directions(panel):
+        g = np.array([math.cos(heading), math.sin(heading)])
+        h = np.array([-g[1], g[0]])
+        rel = fp - centre
+        front = float((rel @ g).max())
+        lat = rel @ h
+        lo, hi = float(lat.min()), float(lat.max())
+        n_lat = max(1, math.ceil((hi - lo) / LATERAL_STEP - 1e-9) + 1)
+        laterals = [0.5 * (lo + hi)] if hi - lo < 1e-9 else np.linspace(lo, hi, n_lat)
+        face_yaw = heading + math.pi
+        r0 = front + half_diag + CLEARANCE
+        for step in RADIAL_STEPS:
+            r = r0 + step
+            if r - front - abs(mount_x) > reach:
+                continue
+            for s in laterals:
+                xy = centre + r * g + s * h
+                for dyaw in YAW_OFFSETS:
+                    out.append((xy[0], xy[1], face_yaw + dyaw))
+    poses = np.asarray(out, dtype=float).reshape(-1, 3)
+    poses[:, 2] = (poses[:, 2] + math.pi) % (2.0 * math.pi) - math.pi
+    return poses
+
+
+def generate_candidates(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate base poses for every face, de-duplicated.
+
+    Returns:
+        ``poses`` (M, 3) [m, m, rad] and ``owner`` (M,) the index of the
+        panel each candidate was generated for (the first one when two
+        panels generate the same pose).
+    """
+    robot = scenario.robot
+    reach = robot.extension_limits[1]
+    chunks, owners = [], []
+    for k, panel in enumerate(scenario.panels):
+        p = panel_candidates(panel, robot.footprint, robot.mount[0], reach)
+        chunks.append(p)
+        owners.append(np.full(len(p), k, dtype=np.int64))
+    poses = np.vstack(chunks) if chunks else np.zeros((0, 3))
+    owner = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
+    key = np.round(poses * 1e4).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    first = np.sort(first)
+    return poses[first], owner[first]
+
+
+@dataclass
+class CoverResult:
+    """Chosen columns of a set-cover problem.
+
+    Attributes:
+        chosen: sorted column indices.
+        lower_bound: a proven lower bound on the optimum count (the optimum
+            itself when ``optimal``).
+        optimal: True when every component was solved exactly.
+    """
+
+    chosen: np.ndarray
+    lower_bound: float
+    optimal: bool
+
+
+def _exact(a: sparse.csr_matrix) -> np.ndarray:
+    n = a.shape[1]
+    res = milp(c=np.ones(n), constraints=LinearConstraint(a, lb=np.ones(a.shape[0]), ub=np.inf),
+               integrality=np.ones(n), bounds=(0, 1), options={"presolve": True, "mip_rel_gap": 0.0})
+    if res.x is None:
+        raise RuntimeError(f"set-cover MILP failed: {res.message}")
+    return np.flatnonzero(res.x > 0.5)
+
+
+def _greedy(a: sparse.csc_matrix) -> np.ndarray:
+    """Greedy cover, then drop picks whose elements are all covered by other picks."""
+    n_rows, n_cols = a.shape
+    a_csc = a.tocsc()
+    a_csr = a.tocsr()
+    gain = np.diff(a_csc.indptr).astype(np.int64)
+    covered = np.zeros(n_rows, dtype=bool)
+    chosen: list[int] = []
+    remaining = n_rows
+    while remaining > 0:
+        j = int(np.argmax(gain))
+        if gain[j] <= 0:
+            raise RuntimeError("greedy set cover: an element has no covering column")
+        chosen.append(j)
+        rows = a_csc.indices[a_csc.indptr[j]:a_csc.indptr[j + 1]]
+        new = rows[~covered[rows]]
+        covered[new] = True
+        remaining -= len(new)
+        for r in new:
+            cols = a_csr.indices[a_csr.indptr[r]:a_csr.indptr[r + 1]]
+            gain[cols] -= 1
+    # redundancy removal, last picks first
+    count = np.asarray(a_csc[:, chosen].sum(axis=1)).ravel()
+    keep = list(chosen)
+    for j in reversed(chosen):
+        rows = a_csc.indices[a_csc.indptr[j]:a_csc.indptr[j + 1]]
+        if np.all(count[rows] >= 2):
+            count[rows] -= 1
+            keep.remove(j)
+    return np.asarray(sorted(keep), dtype=np.int64)
+
+
+def lp_bound(a: sparse.csr_matrix) -> float:
+    """Optimum of the LP relaxation (a lower bound on the set-cover optimum)."""
+    n = a.shape[1]
+    res = linprog(np.ones(n), A_ub=-a, b_ub=-np.ones(a.shape[0]), bounds=(0, 1), method="highs")
+    if res.status != 0:
+        raise RuntimeError(f"set-cover LP failed: {res.message}")
+    return float(res.fun)
+
+
+def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True) -> CoverResult:
+    """Minimum number of columns of the 0/1 matrix ``a`` (elements x candidates) covering every row.
+
+    Args:
+        a: incidence, ``a[i, j] = 1`` when candidate ``j`` covers element ``i``;
+            every row must have a 1.
+        exact: solve every connected component with the MILP; otherwise only
+            components with at most :data:`EXACT_MAX_COLUMNS` columns.
+        with_bound: compute the LP lower bound of greedy components.
+    """
+    a = sparse.csr_matrix(a, dtype=float)
+    a.data[:] = 1.0
+    n_rows, n_cols = a.shape
+    if n_rows == 0:
+        return CoverResult(np.zeros(0, dtype=np.int64), 0.0, True)
+    if np.any(np.diff(a.indptr) == 0):
+        raise ValueError("set_cover: some element has no covering candidate")
+    graph = sparse.bmat([[None, a], [a.T, None]], format="csr")
+    n_comp, label = connected_components(graph, directed=False)
+    row_label, col_label = label[:n_rows], label[n_rows:]
+    chosen: list[np.ndarray] = []
+    bound = 0.0
+    optimal = True
+    for comp in np.unique(row_label):
+        rows = np.flatnonzero(row_label == comp)
+        cols = np.flatnonzero(col_label == comp)
+        sub = a[rows][:, cols]
+        sub = _dedupe_rows(sub)
+        if exact or len(cols) <= EXACT_MAX_COLUMNS:
+            pick = _exact(sub)
+            bound += len(pick)
+        else:
+            pick = _greedy(sub)
+            optimal = False
+            if with_bound:
+                bound += math.ceil(lp_bound(sub) - 1e-6)
+        chosen.append(cols[pick])
+    return CoverResult(np.sort(np.concatenate(chosen)), bound, optimal)
+
+
+def _dedupe_rows(a: sparse.csr_matrix) -> sparse.csr_matrix:
+    """Drop duplicate rows (identical covering sets) of a 0/1 CSR matrix."""
+    a = a.tocsr()
+    a.sort_indices()
+    seen: dict[bytes, int] = {}
+    keep = []
+    for i in range(a.shape[0]):
+        key = a.indices[a.indptr[i]:a.indptr[i + 1]].tobytes()
+        if key not in seen:
+            seen[key] = i
+            keep.append(i)
+    return a[keep]
