@@ -32,6 +32,9 @@ from dataclasses import dataclass
 
 from control.errors import ControlError
 
+#: weight of a new sample in the smoothed tracking lag used for the resume point [1]
+LAG_FILTER = 0.3
+
 
 @dataclass(frozen=True)
 class TangentialGains:
@@ -143,6 +146,7 @@ class TangentialLoop:
         self._estimate: tuple[float, float, float] | None = None  # (s, lateral, capture time)
         self._resume_s = 0.0
         self._finished_at: float | None = None
+        self._lag: float | None = None  # [m] filtered s_task(t_m) − ŝ of the running segment
 
     # -- reference -----------------------------------------------------------------
     @property
@@ -161,18 +165,19 @@ class TangentialLoop:
         self._ref = RampReference(t, s0, self.length, self.speed, self.gains.ramp_time)
         self._next_update = t
         self._finished_at = None
+        self._lag = None
 
     def pause(self, t: float) -> float:
         """Stop the reference (the command becomes 0); returns the resume point [m].
 
-        The resume point is the smaller of the reference and the estimated
-        progress, so a lost stretch is re-cleaned rather than skipped.
+        The resume point is where the tip is now by the latest estimates, the
+        reference minus the measured lag (``LAG_FILTER``-smoothed ``s_task(t_m)
+        − ŝ``), never ahead of the reference, so a lost stretch is re-cleaned
+        rather than skipped.
         """
         if self._ref is not None:
-            s = self._ref.position(t)
-            if self._estimate is not None:
-                s = min(s, self.progress)
-            self._resume_s = s
+            s = self._ref.position(t) - max(self._lag or 0.0, 0.0)
+            self._resume_s = min(max(s, 0.0), self.length)
         self._ref = None
         self._held = (0.0, 0.0)
         return self._resume_s
@@ -190,6 +195,9 @@ class TangentialLoop:
             return  # a missing or broken estimate is simply not used
         if self._estimate is None or capture_time > self._estimate[2]:
             self._estimate = (float(s), float(lateral), float(capture_time))
+            if self._ref is not None and capture_time >= self._ref.t0:
+                lag = self._ref.position(capture_time) - float(s)
+                self._lag = lag if self._lag is None else self._lag + LAG_FILTER * (lag - self._lag)
 
     @property
     def progress(self) -> float:

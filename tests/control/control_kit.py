@@ -88,3 +88,68 @@ class DelayedCamera:
             _, value, t_cap = self.pending.popleft()
             self.last = (value, t_cap)
         return self.last
+
+
+class FaceRig:
+    """A stroke on a vertical face, a tip that moves exactly as commanded, a force sensor and a camera.
+
+    The face is the plane ``x = face_x`` (outward normal ``−x``); the stroke runs up along ``+z``.
+    ``force_script(t, f)`` may replace a reading (return ``(value, timestamp)``; ``None`` values
+    model a dropout); ``face_script(t)`` may move the face (contact loss).
+    """
+
+    def __init__(
+        self,
+        k: float = 800.0,
+        length: float = 0.3,
+        standoff: float = 0.01,
+        noise: float = 0.05,
+        seed: int = 0,
+        force_script=None,
+        face_script=None,
+        v_clip: float = np.inf,
+    ) -> None:
+        from control.params import MissionParams
+        from control.stroke import Stroke
+
+        self.k, self.noise = k, noise
+        self.rng = np.random.default_rng(seed)
+        self.mission = MissionParams()
+        self.stroke = Stroke(
+            start=[0.0, 0.0, 1.0],
+            end=[0.0, 0.0, 1.0 + length],
+            normal=[-1.0, 0.0, 0.0],
+            speed=self.mission.sweep_speed,
+            force=self.mission.force,
+        )
+        self.tip = np.array([-standoff, 0.0, 1.0])  # [m] site frame
+        self.face_x = 0.0
+        self.force_script, self.face_script = force_script, face_script
+        self.camera = DelayedCamera(10.0, 0.05, 0.005, seed + 1)
+        self.v_clip = v_clip
+        self.dt = 1.0 / self.mission.admittance_rate
+
+    def true_force(self) -> float:
+        return self.k * max(self.tip[0] - self.face_x, 0.0)
+
+    def run(self, ctrl, t_max: float = 30.0):
+        """Drive ``ctrl`` until it finishes; returns arrays t, true force, phase, command, tip."""
+        log = {"t": [], "f": [], "phase": [], "cmd": [], "tip": []}
+        for i in range(int(t_max / self.dt)):
+            t = i * self.dt
+            if self.face_script is not None:
+                self.face_x = self.face_script(t)
+            f_true = self.true_force()
+            reading = (f_true + self.rng.normal(0.0, self.noise), t)
+            if self.force_script is not None:
+                reading = self.force_script(t, reading)
+            est = self.camera.tick(t, self.tip)
+            cmd = ctrl.step(t, reading[0], reading[1], self.k, *(est if est is not None else (None, None)))
+            v_world = ctrl.frame.to_world(np.clip(cmd.vector, -self.v_clip, self.v_clip))
+            ctrl.take_achieved(ctrl.frame.from_world(v_world))
+            self.tip = self.tip + self.dt * v_world
+            for key, val in zip(log, (t, f_true, cmd.phase, cmd.vector, self.tip.copy()), strict=True):
+                log[key].append(val)
+            if ctrl.finished:
+                break
+        return {key: np.array(val) for key, val in log.items()}

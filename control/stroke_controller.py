@@ -1,0 +1,209 @@
+r"""One stroke end to end: the phase machine, the normal admittance and the tangential loop together.
+
+Call :meth:`StrokeController.step` once per admittance tick (``1 /
+mission.admittance_rate``) with the sensor readings; send the returned
+:class:`~control.command.TaskCommand` (``[v_n, v_t, v_l]`` in the stroke's
+task frame, ``v_n`` positive toward the face) to the whole-body controller,
+then report what the QP achieved with :meth:`StrokeController.take_achieved`
+(anti-windup, and the normal travel that ends LIFTOFF and RETRACT). Stop when
+:attr:`StrokeController.finished`.
+
+Per phase: APPROACH ``v_n = approach_speed``; SETTLE admittance; SWEEP
+admittance + tangential loop; LIFTOFF ``v_n = −liftoff_speed``; RETRACT
+``v_n = −retract_speed``; HOLD, DONE, ABORTED zero. At contact the
+admittance starts from the approach speed (bumpless) or, when that would make
+the force overshoot on a stiff contact, from ``ω_n (F_d − F)/k_eq`` (the
+fastest speed the critically damped force loop absorbs without overshoot). Leaving SWEEP pauses the
+tangential reference; the next SWEEP (after a HOLD or a re-approach) restarts
+it, with its ramp, from where the tip was.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from control.admittance import NormalAdmittance
+from control.command import TaskCommand
+from control.errors import ControlError
+from control.params import MissionParams
+from control.phases import ContactPhaseMachine, Phase, PhaseConfig
+from control.stroke import Stroke
+from control.tangential import TangentialGains, TangentialLoop
+
+
+class StrokeController:
+    """Contact controller of one stroke.
+
+    Args:
+        stroke: the stroke (geometry, speed, force ``F_d``).
+        mission: rates, admittance dynamics, ``force_limit``.
+        config: phase thresholds and speeds.
+        gains: tangential loop settings.
+        method: admittance discretisation, ``"euler"`` (paper) or ``"zoh"``.
+        t0: start time [s].
+    """
+
+    def __init__(
+        self,
+        stroke: Stroke,
+        mission: MissionParams,
+        config: PhaseConfig | None = None,
+        gains: TangentialGains | None = None,
+        method: str = "euler",
+        t0: float = 0.0,
+    ) -> None:
+        self.stroke, self.mission = stroke, mission
+        self.config = config or PhaseConfig()
+        self.frame = stroke.frame
+        self.machine = ContactPhaseMachine(stroke.force, mission.force_limit, self.config, t0)
+        self.admittance = NormalAdmittance(
+            mission.replace(force=stroke.force), v_max=self.config.max_normal_speed, method=method
+        )
+        self.tangential = TangentialLoop(stroke.length, stroke.speed, mission.tangential_rate, gains)
+        self.dt = 1.0 / mission.admittance_rate
+        self._phase = self.machine.phase
+        self._travel = 0.0  # [m] normal travel since the phase began, + toward the face
+        self._v_cmd = np.zeros(3)  # [m/s] last command
+        self._achieved_n: float | None = None  # [m/s] what the WBC reported for the last command
+        self._t: float | None = None
+        #: stretches swept in contact: ``{"t_start", "s_start", "t_end", "s_end"}`` [s, m]
+        self.sweep_segments: list[dict] = []
+
+    # -- state ---------------------------------------------------------------------
+    @property
+    def phase(self) -> Phase:
+        return self.machine.phase
+
+    @property
+    def events(self) -> list[dict]:
+        """Transitions ``{"t", "from", "to", "reason"}`` in order."""
+        return self.machine.events
+
+    @property
+    def finished(self) -> bool:
+        """DONE or ABORTED."""
+        return self.machine.finished
+
+    @property
+    def progress(self) -> float:
+        """Estimated arc length along the stroke [m], in ``[0, L]``."""
+        return self.tangential.progress
+
+    def abort(self, t: float, reason: str) -> None:
+        """Retract now (e.g. the whole-body solve failed); logged with ``reason``."""
+        before = self.machine.phase
+        if before not in (Phase.RETRACT, Phase.ABORTED, Phase.DONE):
+            self.machine.go(t, Phase.RETRACT, reason)
+            self._on_leave(t, before)
+            self._on_enter(t, Phase.RETRACT)
+
+    def take_achieved(self, v_task: np.ndarray | float) -> None:
+        """Report the task velocity the whole-body QP achieved for the last command.
+
+        Args:
+            v_task: ``[v_n, v_t, v_l]`` [m/s] or just ``v_n``. While the admittance
+                runs its state is set to the achieved ``v_n`` (anti-windup).
+        """
+        v = np.atleast_1d(np.asarray(v_task, dtype=float))
+        if v.size not in (1, 3) or not np.all(np.isfinite(v)):
+            raise ControlError(
+                f"achieved task velocity must be finite [v_n] or [v_n, v_t, v_l], got {v_task!r}"
+            )
+        self._achieved_n = float(v[0])
+        if self.machine.phase in (Phase.SETTLE, Phase.SWEEP):
+            self.admittance.take_achieved(self._achieved_n)
+
+    # -- the tick ------------------------------------------------------------------
+    def step(
+        self,
+        t: float,
+        force: float | None,
+        force_time: float | None,
+        k_eq: float,
+        tip: np.ndarray | None = None,
+        tip_time: float | None = None,
+    ) -> TaskCommand:
+        """One control tick.
+
+        Args:
+            t: controller time [s], increasing.
+            force: compressive normal force [N] (``None`` or NaN when the sensor gave nothing).
+            force_time: timestamp of that reading [s]; a reading whose timestamp does
+                not advance is stale.
+            k_eq: current task-space normal stiffness [N/m] (:func:`control.stiffness.task_stiffness`).
+            tip: latest tip position estimate in the site frame (3,) [m], or ``None``.
+            tip_time: its capture time [s] (not its arrival time).
+
+        Returns:
+            the task-frame velocity command and the phase.
+        """
+        if self._t is not None:
+            if not t > self._t:
+                raise ControlError(f"step time must increase: got {t} after {self._t}")
+            v_n_prev = self._achieved_n if self._achieved_n is not None else self._v_cmd[0]
+            self._travel += v_n_prev * (t - self._t)
+        self._t = t
+        self._achieved_n = None
+        if tip is not None and tip_time is not None:
+            s, lateral, _height = self.stroke.coordinates(tip)
+            self.tangential.observe(float(s), float(lateral), float(tip_time))
+
+        sweep_done = self.tangential.done(t) if self.machine.phase == Phase.SWEEP else None
+        before = self.machine.phase
+        n_events = len(self.machine.events)
+        phase = self.machine.update(t, force, force_time, self._travel, sweep_done)
+        if len(self.machine.events) != n_events:
+            self._on_leave(t, before)
+            self._on_enter(t, phase)
+            if phase == Phase.SETTLE and before == Phase.APPROACH:
+                self.admittance.reset(self._contact_speed(k_eq))
+
+        cfg, mon = self.config, self.machine.monitor
+        v_n = v_t = v_l = 0.0
+        if phase == Phase.APPROACH:
+            v_n = cfg.approach_speed
+        elif phase in (Phase.SETTLE, Phase.SWEEP):
+            if mon.fresh:
+                if not (k_eq is not None and math.isfinite(k_eq) and k_eq > 0):
+                    raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
+                v_n = self.admittance.update(mon.value, k_eq, self.stroke.force)
+            else:  # a single missing sample (shorter than stale_after): keep the last velocity
+                v_n = self.admittance.velocity
+            if phase == Phase.SWEEP:
+                v_t, v_l = self.tangential.update(t)
+        elif phase == Phase.LIFTOFF:
+            v_n = -cfg.liftoff_speed
+        elif phase == Phase.RETRACT:
+            v_n = -cfg.retract_speed
+        self._v_cmd = np.array([v_n, v_t, v_l])
+        return TaskCommand(v_n=v_n, v_t=v_t, v_l=v_l, phase=int(phase))
+
+    def _contact_speed(self, k_eq: float) -> float:
+        r"""Normal speed the admittance starts from at contact [m/s].
+
+        Bumpless (the approach speed) when the force loop can absorb it, else
+        slower: from error ``e₀ = F_d − F`` and ``ė₀ = −k_eq v₀`` the critically
+        damped response does not overshoot iff ``k_eq v₀ <= ω_n e₀``.
+        """
+        e0 = max(self.stroke.force - (self.machine.monitor.value or 0.0), 0.0)
+        if k_eq is None or not (math.isfinite(k_eq) and k_eq > 0):
+            raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
+        return min(self.config.approach_speed, self.mission.natural_frequency * e0 / k_eq)
+
+    def _on_leave(self, t: float, phase: Phase) -> None:
+        if phase == Phase.SWEEP:
+            s_end = self.tangential.pause(t)
+            self.sweep_segments[-1].update(t_end=float(t), s_end=float(s_end))
+
+    def _on_enter(self, t: float, phase: Phase) -> None:
+        self._travel = 0.0
+        if phase == Phase.SETTLE:  # from rest (after a HOLD); from APPROACH see _contact_speed
+            self.admittance.reset(0.0)
+        elif phase == Phase.SWEEP:
+            self.tangential.start(t)
+            s0 = float(self.tangential.reference(t)[0])
+            self.sweep_segments.append({"t_start": float(t), "s_start": s0, "t_end": None, "s_end": None})
+        elif phase == Phase.HOLD:
+            self.admittance.reset(0.0)
