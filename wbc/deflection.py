@@ -24,8 +24,11 @@ The equation is solved by Newton's method on ``R(δ) = K_c δ − τ(q_s + δ)``
 point diverge although the equilibrium exists. The equilibrium is *stable*
 only while ``K_c − H`` is positive definite; past that the boom buckles
 (folds over) and :class:`Deflection` says so (``stable = False``). When
-Newton from the warm start fails, the load is ramped up from zero
-(continuation), which follows the physical branch.
+Newton from the warm start fails or lands on an unstable branch, the load is
+ramped up from zero (continuation), which follows the physical branch. A
+deflection beyond :data:`MAX_DEFLECTION` (45°) counts as a collapse: gravity
+makes the buckling imperfect, so past the critical load ``≈ k/e`` the
+statics still have a stable solution, with the boom folded far down.
 
 The stability margin with the deflected geometry is never reported larger
 than the spec's rigid margin (:func:`deflected_margin` takes the smaller of
@@ -48,6 +51,8 @@ TOL = 1e-11
 MAX_ITER = 40
 MAX_STEP = 0.25  # [rad] per Newton step
 CONTINUATION_STEPS = 16
+#: beyond this deflection the boom has collapsed (the lumped-spring model no longer describes it) [rad]
+MAX_DEFLECTION = math.radians(45.0)
 
 
 @dataclass(frozen=True)
@@ -61,6 +66,7 @@ class Deflection:
             does not buckle); meaningful only when ``converged``.
         iterations: Newton iterations used (all stages).
         residual: ``|K_c δ − τ|`` at the returned δ [N·m].
+        excessive: ``|δ|`` exceeds :data:`MAX_DEFLECTION` (the boom has collapsed).
     """
 
     delta: tuple[float, float]
@@ -68,11 +74,12 @@ class Deflection:
     stable: bool
     iterations: int
     residual: float
+    excessive: bool = False
 
     @property
     def ok(self) -> bool:
-        """Converged to a stable equilibrium."""
-        return self.converged and self.stable
+        """Converged to a stable equilibrium within :data:`MAX_DEFLECTION`."""
+        return self.converged and self.stable and not self.excessive
 
 
 def boom_torques(
@@ -179,7 +186,7 @@ def deflect(
     d0 = (0.0, 0.0) if delta0 is None else (float(delta0[0]), float(delta0[1]))
     dy, dp, ok, it, res = _newton(psi_s, th_s, ext, f, robot, gravity, d0, max_iter)
     total = it
-    if not ok:
+    if not (ok and is_stable(psi_s + dy, th_s + dp, ext, f, robot, gravity)):
         # Continuation: ramp gravity and force up from zero, following the physical branch.
         dy, dp = 0.0, 0.0
         for k in range(1, CONTINUATION_STEPS + 1):
@@ -189,7 +196,8 @@ def deflect(
             if not ok:
                 break
     stable = ok and is_stable(psi_s + dy, th_s + dp, ext, f, robot, gravity)
-    return Deflection((dy, dp), ok, stable, total, res)
+    excessive = max(abs(dy), abs(dp)) > MAX_DEFLECTION
+    return Deflection((dy, dp), ok, stable, total, res, excessive)
 
 
 def deflected_q(q: np.ndarray, d: Deflection) -> np.ndarray:

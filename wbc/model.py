@@ -46,7 +46,7 @@ from control.errors import LunarsweepError
 from wbc.params import RobotParams
 
 #: indices of the 5 whole-body velocities inside Pinocchio's ``nv = 6`` velocity.
-QDOT_COLUMNS = (0, 2, 3, 4, 5)
+QDOT_COLUMNS = [0, 2, 3, 4, 5]
 #: names of the 5 whole-body velocities, in order.
 QDOT_NAMES = ("v", "omega", "yaw_rate", "pitch_rate", "ext_rate")
 #: name of each joint of the model, in order.
@@ -161,11 +161,22 @@ class RobotModel:
         self.frame_id = {name: self.model.getFrameId(name) for name in ("base", "pivot", "pad")}
         self._boom_joint = self.joint_id["boom_pitch"]
         self._ext = float("nan")
+        self._lever = np.zeros(3)
+        self._rot = np.zeros((3, 3))
+        self._q = np.zeros(self.model.nq)
 
     def set_extension(self, ext: float) -> None:
-        """Rewrite the boom body inertia for extension ``ext`` [m] (mass ``ρ e``)."""
+        """Rewrite the boom body inertia for extension ``ext`` [m] (mass ``ρ e``), in place."""
         if ext != self._ext:
-            self.model.inertias[self._boom_joint] = boom_inertia(self.robot, ext)
+            m = self.robot.linear_density * ext  # [kg]
+            body = self.model.inertias[self._boom_joint]  # a reference into the model
+            body.mass = m
+            self._lever[0] = 0.5 * ext
+            body.lever = self._lever
+            i_perp = m * ext * ext / 12.0  # [kg m^2]
+            self._rot[1, 1] = i_perp
+            self._rot[2, 2] = i_perp
+            body.inertia = self._rot
             self._ext = ext
 
     def state(self, base_pose: np.ndarray, q_boom: np.ndarray) -> RobotState:
@@ -180,8 +191,8 @@ class RobotState:
     velocity ``q̇ = [v, ω, yaw_rate, pitch_rate, ext_rate]``.
 
     Attributes:
-        base_pose: ``(x, y, θ)`` [m, m, rad].
-        q_boom: ``[yaw, pitch, ext]`` [rad, rad, m].
+        base_pose: ``(x, y, θ)`` [m, m, rad] (tuple).
+        q_boom: ``(yaw, pitch, ext)`` [rad, rad, m] (tuple).
         pad: pad contact point (3,).
         pivot: boom pivot (3,).
         com: centre of mass of the whole robot (3,).
@@ -207,50 +218,40 @@ class RobotState:
     )
 
     def __init__(self, robot_model: RobotModel, base_pose: np.ndarray, q_boom: np.ndarray) -> None:
-        q_boom = np.array(q_boom, dtype=float)
-        base_pose = np.array(base_pose, dtype=float)
-        if base_pose.shape != (3,) or q_boom.shape != (3,):
+        try:
+            x, y, th = (float(v) for v in base_pose)
+            yaw, pitch, ext = (float(v) for v in q_boom)
+        except (TypeError, ValueError) as exc:
             raise ModelError(
-                f"base_pose and q_boom must have 3 entries each, got {base_pose.shape}, {q_boom.shape}"
-            )
-        if not (np.all(np.isfinite(base_pose)) and np.all(np.isfinite(q_boom))):
-            raise ModelError(f"non-finite configuration: base_pose={base_pose}, q_boom={q_boom}")
+                f"base_pose and q_boom must have 3 numbers each, got {base_pose!r}, {q_boom!r}"
+            ) from exc
+        if not all(map(math.isfinite, (x, y, th, yaw, pitch, ext))):
+            raise ModelError(f"non-finite configuration: base_pose={base_pose!r}, q_boom={q_boom!r}")
         rm = robot_model
-        robot = rm.robot
-        ext = float(q_boom[2])
         rm.set_extension(ext)
-        model, data = rm.model, rm.data
-        q = to_pinocchio_q(base_pose, q_boom)
-        j_com6 = pin.jacobianCenterOfMass(model, data, q, False)  # also runs FK and stores joint Jacobians
+        model, data, q = rm.model, rm.data, rm._q
+        q[0], q[1], q[2], q[3], q[4], q[5], q[6] = x, y, math.cos(th), math.sin(th), yaw, pitch, ext
+        j_com6 = pin.jacobianCenterOfMass(model, data, q, False)  # also runs FK and the joint Jacobians
         pin.updateFramePlacements(model, data)
-        pad_id = rm.frame_id["pad"]
-        j_pad6 = pin.getFrameJacobian(model, data, pad_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-        self.pad = data.oMf[pad_id].translation.copy()
-        self.pivot = data.oMf[rm.frame_id["pivot"]].translation.copy()
+        fid = rm.frame_id
+        j_pad6 = pin.getFrameJacobian(model, data, fid["pad"], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        self.pad = data.oMf[fid["pad"]].translation.copy()  # Pinocchio returns views into data
+        self.pivot = data.oMf[fid["pivot"]].translation.copy()
         self.com = data.com[0].copy()
         self.mass = float(data.mass[0])
-        self.rotation = data.oMf[rm.frame_id["base"]].rotation.copy()
-        cols = list(QDOT_COLUMNS)
-        j_com = j_com6[:, cols]
+        self.rotation = data.oMf[fid["base"]].rotation.copy()
+        j_com = j_com6[:, QDOT_COLUMNS]
         # Mass growth: d(com)/d(ext) += rho (pad - com) / M.
-        j_com[:, 4] += robot.linear_density * (self.pad - self.com) / self.mass
+        rho = rm.robot.linear_density
+        j_com[:, 4] += (rho / self.mass) * (self.pad - self.com)
         self.com_jacobian = j_com
-        self.tip_jacobian = j_pad6[:, cols]
-        self.compliance_jacobian = j_pad6[:, 3:5].copy()
-        self._rho = robot.linear_density
-        self.base_pose = base_pose
-        self.q_boom = q_boom
-        for a in (
-            self.pad,
-            self.pivot,
-            self.com,
-            self.com_jacobian,
-            self.tip_jacobian,
-            self.compliance_jacobian,
-        ):
-            a.setflags(write=False)
-        base_pose.setflags(write=False)
-        q_boom.setflags(write=False)
+        self.tip_jacobian = j_pad6[:3, QDOT_COLUMNS]
+        self.compliance_jacobian = self.tip_jacobian[:, 2:4]
+        self._rho = rho
+        self.base_pose = (x, y, th)
+        self.q_boom = (yaw, pitch, ext)
+        for a in (self.pad, self.pivot, self.com, self.com_jacobian, self.tip_jacobian, self.rotation):
+            a.flags.writeable = False
 
     @property
     def first_moment(self) -> np.ndarray:

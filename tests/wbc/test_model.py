@@ -129,7 +129,7 @@ def test_bad_configuration_is_refused(robot):
     rm = RobotModel(robot, LUNAR_G)
     with pytest.raises(ModelError, match="non-finite"):
         rm.state([0, 0, 0], [0, np.nan, 1])
-    with pytest.raises(ModelError, match="3 entries"):
+    with pytest.raises(ModelError, match="3 numbers"):
         rm.state([0, 0], [0, 0, 1])
 
 

@@ -1,0 +1,102 @@
+r"""Hard constraints of the whole-body QP: each fills its rows; the controller stacks them.
+
+* :class:`VelocityLimits`: ``|v| ≤ max_speed``, ``|ω| ≤ max_yaw_rate`` and the
+  boom joint rates (bounds);
+* :class:`JointPositionLimits`: the boom joint position limits as velocity
+  bounds, ``gain · (q_lo − q)/dt ≤ q̇ ≤ gain · (q_hi − q)/dt`` (servo side;
+  a joint already beyond its limit must come back, at most at its rate);
+* no sideways base velocity: structural, ``q̇`` has no lateral component (a
+  differential drive), see :mod:`wbc.model`;
+* :class:`StabilityConstraint`: the centre of pressure of gravity plus the
+  measured contact force, with the deflected boom (:mod:`wbc.cop`), stays
+  ``robot.stability_margin`` inside the support rectangle after the step:
+  ``a_kᵀ (c_B + dt J_cop q̇) ≤ h_k − margin`` for the four edges. When the
+  margin is already violated (e.g. the force jumped), the row only forbids
+  making it worse (``q̇ = 0`` stays feasible).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.cop import CopLinearisation
+from wbc.params import RobotParams
+
+#: names of the four stability rows, in order (base frame: x forward, y left)
+EDGE_NAMES = ("front edge", "rear edge", "left edge", "right edge")
+#: names of the 5 velocity bounds, in order
+BOUND_NAMES = ("base speed", "base yaw rate", "boom yaw", "boom pitch", "boom extension")
+
+
+class VelocityLimits:
+    """Speed limits of the base and the boom joints (bounds on ``q̇``)."""
+
+    name = "speed limits"
+
+    def __init__(self, robot: RobotParams) -> None:
+        self.upper = np.array([robot.max_speed, robot.max_yaw_rate, *robot.joint_rates])
+        self.lower = -self.upper
+
+
+class JointPositionLimits:
+    """Boom joint position limits as velocity bounds.
+
+    Args:
+        robot: limits ``joint_lower`` / ``joint_upper``.
+        dt: control period [s].
+        gain: fraction of the distance to the limit that may be covered in one
+            tick (0 < gain ≤ 1; Pink's convention, 0.5 by default).
+    """
+
+    name = "joint position limits"
+
+    def __init__(self, robot: RobotParams, dt: float, gain: float = 0.5) -> None:
+        self.lo = robot.joint_lower
+        self.hi = robot.joint_upper
+        self.rates = robot.joint_rates
+        self.k = gain / dt  # [1/s]
+
+    def fill(self, q_servo: tuple[float, float, float], lb: np.ndarray, ub: np.ndarray) -> None:
+        """Intersect ``lb[2:5]``, ``ub[2:5]`` (already the speed limits) with the position bounds."""
+        k = self.k
+        for j in range(3):
+            r = self.rates[j]
+            lo = min(k * (self.lo[j] - q_servo[j]), r)  # beyond the limit: come back, at most at the rate
+            hi = max(k * (self.hi[j] - q_servo[j]), -r)
+            if lo > lb[2 + j]:
+                lb[2 + j] = lo
+            if hi < ub[2 + j]:
+                ub[2 + j] = hi
+
+
+class StabilityConstraint:
+    """Centre of pressure ``margin`` inside the support rectangle after the step (4 rows).
+
+    Args:
+        robot: ``wheelbase``, ``track``, ``stability_margin``.
+        dt: control period [s].
+        margin: [m]; default ``robot.stability_margin``.
+    """
+
+    name = "stability"
+
+    def __init__(self, robot: RobotParams, dt: float, margin: float | None = None) -> None:
+        self.margin = robot.stability_margin if margin is None else float(margin)
+        self.hx = 0.5 * robot.wheelbase - self.margin  # [m]
+        self.hy = 0.5 * robot.track - self.margin
+        self.dt = dt
+        self.violated = False
+
+    def slack(self, cop: np.ndarray) -> tuple[float, float, float, float]:
+        """Distance of ``cop`` to each margin line [m], positive inside (order of :data:`EDGE_NAMES`)."""
+        cx, cy = float(cop[0]), float(cop[1])
+        return self.hx - cx, self.hx + cx, self.hy - cy, self.hy + cy
+
+    def fill(self, lin: CopLinearisation, G: np.ndarray, h: np.ndarray) -> None:  # noqa: N803 - QP notation
+        """Rows ``G q̇ ≤ h`` (G: (4, 5), h: (4,)), written in place."""
+        jx, jy = lin.jacobian[0] * self.dt, lin.jacobian[1] * self.dt
+        G[0], G[1], G[2], G[3] = jx, -jx, jy, -jy
+        s = self.slack(lin.cop)
+        self.violated = min(s) < 0.0
+        for k in range(4):
+            h[k] = s[k] if s[k] > 0.0 else 0.0  # violated now: forbid only making it worse

@@ -1,0 +1,345 @@
+r"""The whole-body controller: one velocity-level QP cascade per control tick.
+
+Every tick (500 Hz) :meth:`WholeBodyController.step` turns the top task
+(the task-frame tip velocity while sweeping, the drive path while driving,
+boom joint targets while deploying or stowing) and the secondary tasks into
+``q̇ = [v, ω, yaw_rate, pitch_rate, ext_rate]``:
+
+1. **Model update** from the sensed values only (encoders, odometry, wrist
+   force): the boom deflection ``δ`` under gravity and the measured force
+   (Newton, warm-started from the previous tick, :mod:`wbc.deflection`), then
+   Pinocchio kinematics at the actual configuration ``q_servo + δ``.
+2. **Constraints**: speed limits and joint position limits (bounds), the
+   stability rows (:class:`~wbc.constraints.StabilityConstraint`, deflected
+   CoP of :mod:`wbc.cop`); no sideways velocity is structural.
+3. **Strict priority** (lexicographic): first the QP "secondary objective
+   subject to the top task as an equality". When that is feasible it *is*
+   the lexicographic optimum (the top task is met exactly and the rest is
+   optimised in what it leaves free), at the cost of one QP. Otherwise the
+   cascade runs: (a) the top task in least squares under the constraints,
+   then (b) the secondary objective with the top task held at what (a)
+   achieved.
+4. **Checks**: the solution must be finite and satisfy every constraint to
+   ``1e-9``; otherwise (or when a solve fails) the result is zero velocity,
+   ``ok = False`` and a reason naming the constraint(s) in conflict. The
+   step never raises and never returns NaN.
+
+The result carries the achieved top-task velocity (anti-windup: feed
+``achieved_task_velocity[0]`` back to the admittance loop) and the
+predicted stability margin after the step.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wbc.constraints import BOUND_NAMES, EDGE_NAMES, JointPositionLimits, StabilityConstraint, VelocityLimits
+from wbc.cop import CopLinearisation, linearise_cop
+from wbc.deflection import MAX_DEFLECTION, _newton, deflect, is_stable
+from wbc.errors import WbcError
+from wbc.model import QDOT_NAMES, RobotModel, RobotState
+from wbc.params import RobotParams
+from wbc.solvers import DEFAULT_SOLVER, get_backend
+from wbc.tasks import BaseHoldTask, BoomPostureTask, Task, TickContext, TipVelocityTask
+
+#: constraint tolerance of an accepted solution
+FEASIBILITY_TOL = 1e-9
+#: the top task counts as met below this residual [m/s or rad/s]
+RESIDUAL_TOL = 1e-6
+#: force magnitude above which its direction is taken as the contact normal [N]
+CONTACT_FORCE = 0.5
+
+
+@dataclass(frozen=True)
+class SensedState:
+    """Sensor-derived inputs of one tick (the controller never reads the plant).
+
+    Attributes:
+        base_pose: base pose estimate ``(x, y, θ)`` from odometry [m, m, rad].
+        q_boom: encoder joint values ``(yaw, pitch, ext)``, servo side [rad, rad, m].
+        wrist_force: measured force of the face on the pad, site frame [N]
+            (the wrist sensor reading rotated by the runner; zeros in free space).
+    """
+
+    base_pose: tuple[float, float, float]
+    q_boom: tuple[float, float, float]
+    wrist_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class WbcResult:
+    """Output of one tick.
+
+    Attributes:
+        qdot: ``[v, ω, yaw_rate, pitch_rate, ext_rate]`` [m/s, rad/s, rad/s, rad/s, m/s] (5,).
+        achieved_task_velocity: the top task's velocity the command achieves, in
+            the task's own coordinates (e.g. ``[v_n, v_t, v_l]``) — anti-windup.
+        ok: the QP solved and every constraint holds.
+        reason: ``""`` when the top task is met; otherwise what clipped it or why
+            the solve failed (names the constraints).
+        predicted_margin: stability margin after the step, linearised deflected
+            model [m] (``-inf`` when unknown).
+        margin: stability margin now, deflected model [m].
+        top_residual: ``|A_top q̇ − b_top|``.
+        deflection: boom deflection ``(δ_yaw, δ_pitch)`` used [rad].
+        active: names of the constraints active at the solution.
+    """
+
+    qdot: np.ndarray
+    achieved_task_velocity: np.ndarray
+    ok: bool
+    reason: str
+    predicted_margin: float
+    margin: float
+    top_residual: float
+    deflection: tuple[float, float] = (0.0, 0.0)
+    active: tuple[str, ...] = field(default=())
+
+    @property
+    def base_twist(self) -> tuple[float, float, float]:
+        """Base velocity in the base frame ``(v_x, v_y, ω)``; ``v_y`` is always 0 (differential drive)."""
+        return float(self.qdot[0]), 0.0, float(self.qdot[1])
+
+    @property
+    def boom_rates(self) -> np.ndarray:
+        """``[yaw_rate, pitch_rate, ext_rate]`` for the servos."""
+        return self.qdot[2:5]
+
+
+class WholeBodyController:
+    """Velocity-level whole-body QP for the rover and its boom.
+
+    Args:
+        robot: robot settings (nominal; the controller never reads the plant).
+        gravity: site gravity [m/s^2].
+        solver: QP backend name (:data:`wbc.solvers.BACKENDS`).
+        dt: control period [s] (1/500 by default).
+        deflected: use the deflected boom in the stability constraint (the
+            default); ``False`` is the rigid-model baseline, for comparison only.
+        joint_limit_gain: see :class:`~wbc.constraints.JointPositionLimits`.
+        default_secondary: secondary tasks when :meth:`step` gets none
+            (default: base hold, boom posture).
+
+    Raises:
+        WbcError: bad settings or unknown solver.
+    """
+
+    def __init__(
+        self,
+        robot: RobotParams,
+        gravity: float,
+        solver: str = DEFAULT_SOLVER,
+        dt: float = 1.0 / 500.0,
+        deflected: bool = True,
+        joint_limit_gain: float = 0.5,
+        default_secondary: Sequence[Task] | None = None,
+    ) -> None:
+        if not (math.isfinite(dt) and dt > 0):
+            raise WbcError(f"dt must be > 0 [s], got {dt!r}")
+        if not (0 < joint_limit_gain <= 1):
+            raise WbcError(f"joint_limit_gain must be in (0, 1], got {joint_limit_gain!r}")
+        self.robot = robot
+        self.gravity = float(gravity)
+        self.dt = float(dt)
+        self.deflected = bool(deflected)
+        self.solver_name = solver
+        self._solve = get_backend(solver)
+        self.model = RobotModel(robot, gravity)
+        self.velocity_limits = VelocityLimits(robot)
+        self.joint_limits = JointPositionLimits(robot, dt, joint_limit_gain)
+        self.stability = StabilityConstraint(robot, dt)
+        self.default_secondary = (
+            [BaseHoldTask(), BoomPostureTask()] if default_secondary is None else list(default_secondary)
+        )
+        self.regularisation = 1e-6  # secondary objective damping
+        self.regularisation_top = 1e-9  # least-squares stage damping
+        self._delta = (0.0, 0.0)
+        # preallocated QP data
+        self._G = np.zeros((4, 5))
+        self._h = np.zeros(4)
+        self._lb = np.zeros(5)
+        self._ub = np.zeros(5)
+        self._eye = np.eye(5)
+        self.last_linearisation: CopLinearisation | None = None
+        self.last_state: RobotState | None = None
+
+    def reset(self) -> None:
+        """Forget the deflection warm start (e.g. after a jump in the sensed state)."""
+        self._delta = (0.0, 0.0)
+
+    # ------------------------------------------------------------------ step
+    def step(self, sensed: SensedState, top: Task, secondary: Sequence[Task] | None = None) -> WbcResult:
+        """One control tick. Never raises; a failure returns zero velocity and ``ok = False``.
+
+        Args:
+            sensed: encoders, odometry and the measured wrist force.
+            top: the priority-1 task (:class:`~wbc.tasks.TipVelocityTask` while
+                sweeping, :class:`~wbc.tasks.BasePathTask` while driving,
+                :class:`~wbc.tasks.BoomJointTask` for deploy/stow).
+            secondary: priority-2 tasks (weighted); ``None`` = the defaults.
+        """
+        try:
+            return self._step(sensed, top, self.default_secondary if secondary is None else secondary)
+        except Exception as exc:  # noqa: BLE001 - never an exception in the loop
+            return self._fail(f"internal error in the whole-body step: {type(exc).__name__}: {exc}", top)
+
+    def _fail(self, reason: str, top: Task | None, margin: float = -math.inf, m: int = 3) -> WbcResult:
+        return WbcResult(np.zeros(5), np.zeros(m), False, reason, -math.inf, margin, math.inf, self._delta)
+
+    def _step(self, sensed: SensedState, top: Task, secondary: Sequence[Task]) -> WbcResult:
+        robot, g, dt = self.robot, self.gravity, self.dt
+        x, y, th = (float(v) for v in sensed.base_pose)
+        qy, qp, qe = (float(v) for v in sensed.q_boom)
+        f = np.array(sensed.wrist_force, dtype=float)
+        if (
+            not all(map(math.isfinite, (x, y, th, qy, qp, qe)))
+            or not np.all(np.isfinite(f))
+            or f.shape != (3,)
+        ):
+            return self._fail(f"non-finite or malformed sensed state: {sensed!r}", top)
+        pose = (x, y, th)
+        q_servo = (qy, qp, qe)
+        # 1. deflection (warm start), then kinematics at the actual configuration
+        if self.deflected:
+            dy, dp, conv, _, _ = _newton(th + qy, qp, qe, f, robot, g, self._delta, 8)
+            conv = (
+                conv
+                and abs(dy) <= MAX_DEFLECTION
+                and abs(dp) <= MAX_DEFLECTION
+                and is_stable(th + qy + dy, qp + dp, qe, f, robot, g)
+            )
+            if not conv:
+                d = deflect(th, q_servo, f, robot, g)
+                dy, dp, conv = d.delta[0], d.delta[1], d.ok
+            if not conv:
+                self._delta = (0.0, 0.0)
+                return self._fail(
+                    "stability: the boom statics have no stable equilibrium within "
+                    f"{math.degrees(MAX_DEFLECTION):.0f} deg under the measured force |f| = "
+                    f"{np.linalg.norm(f):.2f} N at extension {qe:.2f} m (the boom buckles); retract",
+                    top,
+                )
+            self._delta = (dy, dp)
+        else:
+            dy = dp = 0.0
+        state = RobotState(self.model, pose, (qy + dy, qp + dp, qe))
+        self.last_state = state
+        ctx = TickContext(state, q_servo, pose, robot, dt)
+        # 2. tasks
+        a_top, b_top = top.compute(ctx)
+        normal = getattr(top, "normal", None)
+        if normal is None:
+            fn = float(np.linalg.norm(f))
+            normal = f / fn if fn > CONTACT_FORCE else None
+        # 3. constraints
+        lin = linearise_cop(state, f, robot, g, normal, deflected=self.deflected)
+        self.last_linearisation = lin
+        if not lin.denominator > 0.0:
+            return self._fail(
+                f"stability: the measured force lifts the rover (g M - f_z = {lin.denominator:.2f} N <= 0)",
+                top,
+                m=len(b_top),
+            )
+        G, h, lb, ub = self._G, self._h, self._lb, self._ub
+        self.stability.fill(lin, G, h)
+        slack = self.stability.slack(lin.cop)
+        margin_now = self.stability.margin + min(slack)
+        lb[:] = self.velocity_limits.lower
+        ub[:] = self.velocity_limits.upper
+        self.joint_limits.fill(q_servo, lb, ub)
+        # priority-2 objective
+        p2 = self.regularisation * self._eye
+        q2 = np.zeros(5)
+        for task in secondary:
+            a, b = task.compute(ctx)
+            w = task.weight
+            p2 = p2 + w * (a.T @ a)
+            q2 = q2 - w * (a.T @ b)
+        # 4. lexicographic solve
+        xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
+        if xs is None or not self._feasible(xs):
+            p1 = a_top.T @ a_top + self.regularisation_top * self._eye
+            q1 = -(a_top.T @ b_top)
+            x1 = self._solve(p1, q1, G, h, None, None, lb, ub)
+            if x1 is None or not self._feasible(x1):
+                return self._fail(self._diagnose(lin), top, margin_now, len(b_top))
+            xs = self._solve(p2, q2, G, h, a_top, a_top @ x1, lb, ub)
+            if xs is None or not self._feasible(xs):
+                xs = x1
+        achieved = a_top @ xs
+        resid = float(np.linalg.norm(achieved - b_top))
+        pred = self.stability.margin + min(self.stability.slack(lin.cop + dt * (lin.jacobian @ xs)))
+        reason, active = "", ()
+        if resid > RESIDUAL_TOL or self.stability.violated:
+            active = self._active(xs)
+            if self.stability.violated:
+                reason = (
+                    f"stability margin violated now ({margin_now:.3f} m < {self.stability.margin:.3f} m): "
+                    "motions that reduce it further are blocked; "
+                )
+            if resid > RESIDUAL_TOL:
+                reason += f"{top.name} clipped by: {', '.join(active) or 'conditioning (singular task)'}"
+        return WbcResult(xs, achieved, True, reason, pred, margin_now, resid, self._delta, active)
+
+    # ------------------------------------------------------------ helpers
+    def _feasible(self, x: np.ndarray, tol: float = FEASIBILITY_TOL) -> bool:
+        return bool(
+            np.all(self._G @ x <= self._h + tol)
+            and np.all(x >= self._lb - tol)
+            and np.all(x <= self._ub + tol)
+        )
+
+    def _active(self, x: np.ndarray, tol: float = 1e-7) -> tuple[str, ...]:
+        out = []
+        gx = self._G @ x
+        for k in range(4):
+            if gx[k] >= self._h[k] - tol:
+                out.append(f"stability ({EDGE_NAMES[k]})")
+        for j in range(5):
+            if x[j] <= self._lb[j] + tol or x[j] >= self._ub[j] - tol:
+                side = "lower" if x[j] <= self._lb[j] + tol else "upper"
+                vel = self.velocity_limits.upper[j]
+                bound = self._lb[j] if side == "lower" else self._ub[j]
+                kind = "speed limit" if abs(abs(bound) - vel) < 1e-12 else "position limit"
+                out.append(f"{BOUND_NAMES[j]} {kind} ({side})")
+        return tuple(out)
+
+    def _diagnose(self, lin: CopLinearisation) -> str:
+        """Which constraint groups cannot be met together (run only after a failed solve)."""
+        lb, ub, G, h = self._lb, self._ub, self._G, self._h
+        bad = [f"{BOUND_NAMES[j]} bounds [{lb[j]:.4g}, {ub[j]:.4g}] empty" for j in range(5) if lb[j] > ub[j]]
+        if bad:
+            return "infeasible: " + "; ".join(bad)
+        if self._feasible(np.zeros(5)):
+            return (
+                f"QP solver {self.solver_name!r} failed on a feasible problem (q̇ = 0 is feasible); "
+                "q̇ = 0 commanded"
+            )
+        x = self._solve(self._eye, np.zeros(5), G, h, None, None, lb, ub)
+        if x is None or not self._feasible(x):
+            rows = [EDGE_NAMES[k] for k in range(4) if h[k] <= 1e-12]
+            return (
+                "infeasible: stability rows ("
+                + (", ".join(rows) or "all edges")
+                + ") conflict with the speed and "
+                f"joint limits (CoP {lin.cop.round(3).tolist()} m, margin {self.stability.margin} m)"
+            )
+        return f"QP solver {self.solver_name!r} failed on a feasible problem; q̇ = 0 commanded"
+
+
+def qdot_names() -> tuple[str, ...]:
+    """Names of the 5 whole-body velocities, in order."""
+    return QDOT_NAMES
+
+
+__all__ = [
+    "SensedState",
+    "WbcResult",
+    "WholeBodyController",
+    "TipVelocityTask",
+    "qdot_names",
+]
