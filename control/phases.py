@@ -170,11 +170,15 @@ class ContactPhaseMachine:
         force_desired: ``F_d`` [N].
         force_limit: hard limit [N] (``mission.force_limit``).
         config: :class:`PhaseConfig`.
-        t0: start time [s]; the machine starts in APPROACH.
+        t0: start time [s] (default: the time of the first :meth:`update`); the machine starts in APPROACH.
     """
 
     def __init__(
-        self, force_desired: float, force_limit: float, config: PhaseConfig | None = None, t0: float = 0.0
+        self,
+        force_desired: float,
+        force_limit: float,
+        config: PhaseConfig | None = None,
+        t0: float | None = None,
     ) -> None:
         if not (
             math.isfinite(force_desired) and 0 < force_desired < force_limit and math.isfinite(force_limit)
@@ -186,8 +190,8 @@ class ContactPhaseMachine:
         self.config = config or PhaseConfig()
         self.monitor = ForceMonitor()
         self.phase = Phase.APPROACH
-        self.entered = t0  # [s] time the current phase began
-        self.t0 = t0
+        self.entered: float | None = t0  # [s] time the current phase began (None until the first update)
+        self.t0: float | None = t0
         self.events: list[dict] = []
         self.resume_phase: Phase | None = None  # where HOLD returns to
         self._run = 0  # readings in a row meeting the current phase's count condition
@@ -232,6 +236,10 @@ class ContactPhaseMachine:
             the phase after this tick.
         """
         cfg, mon, f_d = self.config, self.monitor, self.force_desired
+        if self.t0 is None:
+            self.t0 = float(t)
+        if self.entered is None:
+            self.entered = float(t)
         fresh = mon.observe(force, force_time)
         f = mon.value
         p = self.phase

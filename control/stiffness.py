@@ -112,3 +112,35 @@ def rrp_tip_jacobian(
     d_yaw = np.stack([-e * ct * sp, e * ct * cp, np.zeros_like(e)], axis=-1)
     d_pitch = np.stack([-e * st * cp, -e * st * sp, e * ct], axis=-1)
     return np.stack([d_yaw, d_pitch], axis=-1)
+
+
+def task_compliance(J_c: np.ndarray, k_yaw: float, k_pitch: float, R_WT: np.ndarray) -> np.ndarray:
+    r"""Boom compliance matrix in a task frame, ``R_WTᵀ J_c K_c⁻¹ J_cᵀ R_WT`` [m/N], shape ``(..., 3, 3)``.
+
+    Rows and columns follow the columns of ``R_WT`` (``(t, l, n)`` for
+    ``TaskFrame.R_WT``). The ``(n, n)`` entry is :func:`tip_compliance`; the ``(n, t)``
+    entry says how much a tangential pad force (friction, stiction at the start
+    of a sweep) deflects the tip along the normal, i.e. how friction shows up
+    as a normal force error.
+
+    Args:
+        J_c: tip position Jacobian w.r.t. (yaw, pitch), shape ``(..., 3, 2)`` [m/rad].
+        k_yaw: lumped yaw stiffness [N·m/rad] (``inf`` = rigid).
+        k_pitch: lumped pitch stiffness [N·m/rad] (``inf`` = rigid).
+        R_WT: rotation task → site (columns are the task axes), e.g. ``TaskFrame.R_WT``.
+    """
+    J = np.asarray(J_c, dtype=float)
+    if J.shape[-2:] != (3, 2):
+        raise ControlError(f"J_c must have shape (..., 3, 2), got {J.shape}")
+    R = np.asarray(R_WT, dtype=float)
+    if R.shape[-2:] != (3, 3):
+        raise ControlError(f"R_WT must have shape (..., 3, 3), got {R.shape}")
+    inv_k = np.stack(
+        np.broadcast_arrays(
+            1.0 / _positive("k_yaw", k_yaw, allow_inf=True),
+            1.0 / _positive("k_pitch", k_pitch, allow_inf=True),
+        ),
+        axis=-1,
+    )
+    G = np.einsum("...ji,...jk->...ik", R, J)  # task-frame Jacobian (..., 3, 2)
+    return np.einsum("...ik,...k,...jk->...ij", G, inv_k, G)

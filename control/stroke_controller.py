@@ -42,7 +42,7 @@ class StrokeController:
         config: phase thresholds and speeds.
         gains: tangential loop settings.
         method: admittance discretisation, ``"euler"`` (paper) or ``"zoh"``.
-        t0: start time [s].
+        t0: start time [s]; default: the time of the first :meth:`step`.
     """
 
     def __init__(
@@ -52,7 +52,7 @@ class StrokeController:
         config: PhaseConfig | None = None,
         gains: TangentialGains | None = None,
         method: str = "euler",
-        t0: float = 0.0,
+        t0: float | None = None,
     ) -> None:
         self.stroke, self.mission = stroke, mission
         self.config = config or PhaseConfig()

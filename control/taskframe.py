@@ -60,6 +60,14 @@ class TaskFrame:
         v_n, v_t, v_l = np.asarray(v_task, dtype=float)
         return -v_n * self.n + v_t * self.t + v_l * self.l
 
+    def compressive_force(self, f_on_pad: np.ndarray) -> float:
+        """``F_n`` [N] from the force the face exerts on the pad (site frame, (3,) [N]).
+
+        The face pushes the pad outward, along ``+n``, so ``F_n = f · n``: positive
+        while pressing (noise can make it slightly negative out of contact).
+        """
+        return float(np.asarray(f_on_pad, dtype=float) @ self.n)
+
     def from_world(self, v_world: np.ndarray) -> np.ndarray:
         """Site-frame velocity → ``[v_n, v_t, v_l]`` [m/s]."""
         v = np.asarray(v_world, dtype=float)

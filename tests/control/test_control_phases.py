@@ -43,6 +43,9 @@ def test_task_frame_sign_convention():
     v = rng.normal(size=3)
     np.testing.assert_allclose(f.from_world(f.to_world(v)), v, atol=1e-12)
     assert f.to_world([1.0, 0, 0]) @ (n / np.linalg.norm(n)) == pytest.approx(-1.0)  # v_n > 0: into the face
+    assert f.compressive_force(3.0 * f.n + 0.5 * f.t) == pytest.approx(
+        3.0
+    )  # the face pushes the pad along +n
 
 
 @pytest.mark.parametrize("k", (10.0, 800.0, 2000.0))
@@ -185,3 +188,14 @@ def test_bad_settings_and_inputs():
         ctrl.step(0.0, 0.0, 0.0, 800.0)  # time must advance
     with pytest.raises(ControlError):
         ctrl.take_achieved([np.nan, 0.0, 0.0])
+
+
+def test_start_time_defaults_to_the_first_step():
+    rig = FaceRig()
+    ctrl = StrokeController(rig.stroke, rig.mission)
+    t0 = 1234.5  # mission time when the stroke begins; no reading yet on the first ticks
+    for i in range(3):
+        ctrl.step(t0 + 0.002 * i, None, None, 800.0)
+    assert ctrl.phase == Phase.APPROACH  # 4 ms without readings is not stale yet
+    ctrl.step(t0 + 0.02, None, None, 800.0)
+    assert ctrl.phase == Phase.HOLD

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from control.errors import ControlError
-from control.stiffness import rrp_tip_jacobian, task_stiffness, tip_compliance
+from control.stiffness import rrp_tip_jacobian, task_compliance, task_stiffness, tip_compliance
+from control.taskframe import TaskFrame
 
 
 def _tip(psi, th, e):
@@ -97,3 +98,21 @@ def test_broadcasts_over_configurations():
 def test_bad_inputs_raise_control_error(args):
     with pytest.raises(ControlError):
         task_stiffness(*args)
+
+
+def test_task_compliance_matrix():
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        psi, th, e = rng.uniform(-3, 3), rng.uniform(-0.5, 1.4), rng.uniform(0.3, 10)
+        frame = TaskFrame(rng.normal(size=3), rng.normal(size=3))
+        k_yaw, k_pitch = rng.uniform(20, 2000, size=2)
+        J = rrp_tip_jacobian(psi, th, e)
+        C = task_compliance(J, k_yaw, k_pitch, frame.R_WT)
+        np.testing.assert_allclose(C, C.T, atol=1e-15)
+        assert np.min(np.linalg.eigvalsh(C)) > -1e-12
+        assert C[2, 2] == pytest.approx(tip_compliance(J, k_yaw, k_pitch, frame.n), rel=1e-12)
+        # a tangential force on the pad: normal deflection from the nonlinear FK = the (n, t) entry
+        force = 1e-4  # [N]
+        dq = (J.T @ frame.t) * force / np.array([k_yaw, k_pitch])
+        dx = _tip(psi + dq[0], th + dq[1], e) - _tip(psi, th, e)
+        assert frame.n @ dx / force == pytest.approx(C[2, 0], rel=1e-3, abs=1e-9)
