@@ -305,13 +305,29 @@ class Plant:
         self.sensor_adr = int(m.sensor_adr[m.sensor("wrist_force").id])
         self._ancestors = self._ancestor_chain(self.body["pitch_flex"])
         self._ext_mass = math.nan
-        # panel geometry for the contact law
-        if self.panels:
-            self._pc = np.array([p.center for p in self.panels], dtype=float)
-            self._pn = np.array([p.normal for p in self.panels], dtype=float)
-            self._pu = np.array([p.u for p in self.panels], dtype=float)
-            self._pv = np.array([p.v for p in self.panels], dtype=float)
-            self._half = np.array([[0.5 * p.width, 0.5 * p.height] for p in self.panels], dtype=float)
+        # panel geometry for the contact law (plain floats: this runs at every physics step)
+        self._pad_r = 0.5 * self.robot.pad_width
+        self._cos_wrist = math.cos(self.robot.wrist_alignment)
+        self._panel_data = []
+        for p in self.panels:
+            hw, hh = 0.5 * p.width, 0.5 * p.height
+            rad = (math.hypot(hw, hh) + self._pad_r + 0.5) ** 2
+            self._panel_data.append(
+                (
+                    *map(float, p.center),
+                    *map(float, p.normal),
+                    *map(float, p.u),
+                    *map(float, p.v),
+                    hw,
+                    hh,
+                    rad,
+                )
+            )
+        self._pn = np.array([p.normal for p in self.panels], dtype=float).reshape(-1, 3)
+        self._prev_dist = [1.0] * len(self.panels)
+        #: times the pad reached the inside of a panel other than through its face (no force applied)
+        self.intrusions = 0
+        self._vel6 = np.zeros(6)
         # drive and servo references
         self.base_ref = np.array(base_pose, dtype=float)
         self.base_cmd = np.zeros(2)  # (v, ω)
@@ -320,6 +336,7 @@ class Plant:
         q0 = np.array([0.0, 0.0, lo[2]] if q0 is None else q0, dtype=float)
         self.q_ref = np.clip(q0, self.q_lo, self.q_hi)
         self.qdot_ref = np.zeros(3)
+        self._qdot_eff = np.zeros(3)
         d = self.data
         d.qpos[self.qadr["yaw_servo"]] = self.q_ref[0]
         d.qpos[self.qadr["pitch_servo"]] = self.q_ref[1]
@@ -422,13 +439,23 @@ class Plant:
         self.qdot_ref = np.asarray(qdot_boom, dtype=float).copy()
 
     def _integrate_refs(self, dt: float) -> None:
-        v, w = self.base_cmd
-        psi = self.base_ref[2]
-        self.base_ref += dt * np.array([v * math.cos(psi), v * math.sin(psi), w])
-        q_new = self.q_ref + dt * self.qdot_ref
-        stop = (q_new < self.q_lo) | (q_new > self.q_hi)
-        self.q_ref = np.clip(q_new, self.q_lo, self.q_hi)
-        self._qdot_eff = np.where(stop, 0.0, self.qdot_ref)
+        v, w = float(self.base_cmd[0]), float(self.base_cmd[1])
+        br = self.base_ref
+        psi = float(br[2])
+        br[0] += dt * v * math.cos(psi)
+        br[1] += dt * v * math.sin(psi)
+        br[2] += dt * w
+        q, qd, lo, hi, eff = self.q_ref, self.qdot_ref, self.q_lo, self.q_hi, self._qdot_eff
+        for i in range(3):
+            x = float(q[i]) + dt * float(qd[i])
+            if x < lo[i]:
+                x, e = float(lo[i]), 0.0
+            elif x > hi[i]:
+                x, e = float(hi[i]), 0.0
+            else:
+                e = float(qd[i])
+            q[i] = x
+            eff[i] = e
 
     def _apply_controls(self) -> None:
         c = self.data.ctrl
@@ -437,87 +464,108 @@ class Plant:
         c[0:3] = self.base_ref
         c[3:6] = (v * math.cos(psi), v * math.sin(psi), w)
         c[6:9] = self.q_ref
-        c[9:12] = getattr(self, "_qdot_eff", self.qdot_ref)
+        c[9:12] = self._qdot_eff
 
     # ------------------------------------------------------------ contact law
-    def _pad_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _contact_wrench(self) -> None:
+        """Pad contact force (normal spring + stiction law) into ``xfrc_applied`` of the pad.
+
+        A contact starts only when the pad centre crosses a face plane from the front inside the
+        face rectangle (grown by half the pad width); a pad that reaches the inside of a panel
+        from its side or back is counted in :attr:`intrusions` and gets no force.
+        """
         d = self.data
         b = self.body["pad"]
-        p = d.xpos[b].copy()
-        vel = np.empty(6)
-        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
-        axis = d.xmat[b].reshape(3, 3)[:, 0].copy()
-        return p, vel[3:].copy(), axis
-
-    def _contact_wrench(self) -> None:
-        """Pad contact force (normal spring + stiction law) into ``xfrc_applied`` of the pad."""
-        b = self.body["pad"]
-        xf = self.data.xfrc_applied[b]
-        xf[:] = 0.0
-        xf[:3] = self.external_tip_force
+        xf = d.xfrc_applied[b]
+        ex = self.external_tip_force
+        xf[0], xf[1], xf[2] = ex[0], ex[1], ex[2]
+        xf[3] = xf[4] = xf[5] = 0.0
         self.contact_normal_force = 0.0
-        self.contact_tangential_force = np.zeros(3)
-        if not self.panels:
+        if not self._panel_data:
             return
-        p, vel, axis = self._pad_state()
-        rel = p - self._pc
-        dist = np.einsum("ij,ij->i", rel, self._pn)  # signed distance to the face plane [m]
-        su = np.einsum("ij,ij->i", rel, self._pu)
-        sv = np.einsum("ij,ij->i", rel, self._pv)
-        r = 0.5 * self.robot.pad_width
-        cos_align = -(self._pn @ axis)
-        ok = (
-            (dist < 0.0)
-            & (dist > -0.25)
-            & (np.abs(su) <= self._half[:, 0] + r)
-            & (np.abs(sv) <= self._half[:, 1] + r)
-            & (cos_align >= math.cos(self.robot.wrist_alignment))
-        )
-        if not np.any(ok):
+        pos = d.xpos[b]
+        px, py, pz = float(pos[0]), float(pos[1]), float(pos[2])
+        hit = -1
+        best = -1e9
+        r = self._pad_r
+        prevs = self._prev_dist
+        for k, (cx, cy, cz, nx, ny, nz, ux, uy, uz, vx, vy, vz, hw, hh, rad) in enumerate(self._panel_data):
+            rx, ry, rz = px - cx, py - cy, pz - cz
+            if rx * rx + ry * ry + rz * rz > rad:
+                prevs[k] = 1.0  # far away (in front or not, it cannot jump into the slab in one step)
+                continue
+            dist = rx * nx + ry * ny + rz * nz
+            inside = abs(rx * ux + ry * uy + rz * uz) <= hw + r and abs(rx * vx + ry * vy + rz * vz) <= hh + r
+            prev = prevs[k]
+            if dist >= 0.0:
+                prevs[k] = dist
+                continue
+            if not inside:
+                prevs[k] = -1.5  # behind the plane, beside the face
+                continue
+            if dist > -0.25 and (k == self.contact_panel or prev >= 0.0):
+                prevs[k] = dist
+                if dist > best:
+                    best, hit = dist, k
+                continue
+            if prev != -2.0:
+                self.intrusions += 1
+            prevs[k] = -2.0  # inside the panel, not through its face: no force
+        if hit < 0:
             self.contact_panel = -1
             self.anchor = None
             self.sliding = False
             return
-        k = (
-            int(np.flatnonzero(ok)[np.argmax(dist[ok])])
-            if np.count_nonzero(ok) > 1
-            else int(np.flatnonzero(ok)[0])
-        )
-        n = self._pn[k]
-        pen = -float(dist[k])
-        vn = float(vel @ n)
-        fn = self.robot.pad_stiffness * pen - self.config.pad_damping * vn
-        if fn <= 0.0:
-            self.contact_panel = k
+        pd = self._panel_data[hit]
+        nx, ny, nz = pd[3], pd[4], pd[5]
+        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_BODY, b, self._vel6, 0)
+        vx, vy, vz = float(self._vel6[3]), float(self._vel6[4]), float(self._vel6[5])
+        # alignment of the boom axis with the inward normal (the self-aligning wrist's range)
+        xm = d.xmat[b]
+        cos_align = -(float(xm[0]) * nx + float(xm[3]) * ny + float(xm[6]) * nz)
+        if cos_align < self._cos_wrist:
+            self.contact_panel = -1
             self.anchor = None
             return
-        if k != self.contact_panel or self.anchor is None:
-            self.anchor = p.copy()
+        pen = -best
+        vn = vx * nx + vy * ny + vz * nz
+        fn = self.robot.pad_stiffness * pen - self.config.pad_damping * vn
+        self.contact_panel = hit
+        self.last_panel = hit
+        if fn <= 0.0:
+            self.anchor = None
+            return
+        if self.anchor is None:
+            self.anchor = [px, py, pz]
             self.sliding = False
-        self.contact_panel = k
-        self.last_panel = k
-        vt = vel - vn * n
-        z = p - self.anchor
-        z -= (z @ n) * n
         cfg = self.config
-        speed = float(np.linalg.norm(vt))
+        vtx, vty, vtz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+        zx, zy, zz = px - self.anchor[0], py - self.anchor[1], pz - self.anchor[2]
+        zn = zx * nx + zy * ny + zz * nz
+        zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
+        speed = math.sqrt(vtx * vtx + vty * vty + vtz * vtz)
         if self.sliding and speed < cfg.stick_speed:
             self.sliding = False
         if not self.sliding:
-            ft = -cfg.shear_stiffness * z - cfg.shear_damping * vt
-            if np.linalg.norm(ft) > self.mu_s * fn:
+            ks, cs = cfg.shear_stiffness, cfg.shear_damping
+            fx, fy, fz = -ks * zx - cs * vtx, -ks * zy - cs * vty, -ks * zz - cs * vtz
+            if math.sqrt(fx * fx + fy * fy + fz * fz) > self.mu_s * fn:
                 self.sliding = True
         if self.sliding:
             if speed > 1e-9:
-                direction = vt / speed
+                ex_, ey_, ez_ = vtx / speed, vty / speed, vtz / speed
             else:
-                nz = float(np.linalg.norm(z))
-                direction = z / nz if nz > 1e-12 else np.zeros(3)
-            ft = -self.mu_d * fn * direction
-            self.anchor = p + ft / cfg.shear_stiffness
+                nzv = math.sqrt(zx * zx + zy * zy + zz * zz)
+                ex_, ey_, ez_ = (zx / nzv, zy / nzv, zz / nzv) if nzv > 1e-12 else (0.0, 0.0, 0.0)
+            f = self.mu_d * fn
+            fx, fy, fz = -f * ex_, -f * ey_, -f * ez_
+            ks = cfg.shear_stiffness
+            self.anchor = [px + fx / ks, py + fy / ks, pz + fz / ks]
         self.contact_normal_force = fn
-        self.contact_tangential_force = ft
-        xf[:3] += fn * n + ft
+        self.contact_tangential_force = np.array([fx, fy, fz])
+        xf[0] += fn * nx + fx
+        xf[1] += fn * ny + fy
+        xf[2] += fn * nz + fz
 
     # -------------------------------------------------------------- stepping
     def step(self, duration: float | None = None) -> None:

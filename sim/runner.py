@@ -1,10 +1,555 @@
-"""Mission runner: executes a plan on the MuJoCo plant and measures how it went."""
+r"""Mission runner: executes a plan on the MuJoCo plant and measures how it went.
+
+Flow (``spec/plan.md`` order): for each drive leg the base follows the
+plan's path (pure pursuit on odometry, boom stowed); at each stance, for each
+of its strokes:
+
+1. **move** (``deploy`` for the first stroke of a stance): coordinated joint
+   move to the stroke start held :data:`planner.timing.APPROACH_STANDOFF` off
+   the face, aimed with the nominal sag model so the *sagging* boom lands there;
+2. **approach** along the inward normal at ``APPROACH_SPEED`` until the
+   measured force exceeds the contact threshold;
+3. **settle**: force admittance (:class:`control.admittance.NormalAdmittance`,
+   gains scheduled on ``k_eq`` from :func:`control.stiffness.task_stiffness`
+   with the stiffnesses the controller *assumes*) for ``SETTLE_TIME``;
+4. **sweep**: admittance on the normal axis, the vision-based tangential loop
+   (:class:`control.tangential.TangentialLoop`) along the stroke;
+5. **lift off** at ``LIFT_SPEED`` back to the standoff.
+
+Then the boom stows and the next leg starts. Safety: a measured force above
+``force_limit`` retracts and re-approaches; a lost contact re-approaches; a
+missing force reading holds, and after :data:`FORCE_STALE` retracts; the base
+stability margin (deflected-boom model of :mod:`wbc.deflection` with the
+measured force) below ``robot.stability_margin`` stops pushing and retracts.
+
+The controller sees only :class:`sim.sensors.Readings`; the plant's true
+state goes only into the log and the metrics.
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import sys
+import time
 from collections.abc import Callable
+from pathlib import Path
 
+import numpy as np
+
+from control.errors import ControlError, InputError, LunarsweepError
+from control.params import MissionParams
+from control.phases import Phase, PhaseConfig
+from control.stiffness import task_stiffness
+from control.stroke import Stroke
+from control.stroke_controller import StrokeController
+from planner import timing
+from planner.coverage import coverage_areas
+from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
+from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, task_to_joint_rates
 from sim.perturb import PlantPerturbation
+from sim.plant import Plant, PlantConfig
+from sim.sensors import Readings, SensorSuite
+from wbc.deflection import deflected_margin_force
+from wbc.kinematics import forward, inverse
+from wbc.params import RobotParams
+
+#: phase names; the log's ``phase`` array holds indices into this tuple
+PHASES = (
+    "idle",
+    "drive",
+    "deploy",
+    "approach",
+    "settle",
+    "sweep",
+    "liftoff",
+    "move",
+    "stow",
+    "hold",
+    "retract",
+)
+PH = {name: i for i, name in enumerate(PHASES)}
+#: control.phases.Phase code -> our phase name
+PHASE_OF = {int(p): p.name.lower() for p in Phase}
+#: a force reading older than this retracts [s]
+FORCE_STALE = 0.5
+#: contact counts as lost after this long below 10 % of F_d during a sweep [s]
+LOSS_TIME = 0.3
+#: log decimation: one log row every this many control ticks
+LOG_EVERY = 5
+#: gain of the in-plane position hold during approach and settle [1/s]
+HOLD_GAIN = 1.0
+#: extra approach distance beyond the standoff before giving up [m]
+APPROACH_EXTRA = 0.25
+MAX_RETRIES = 3
+
+
+class SimulationError(LunarsweepError):
+    """The mission could not be run (the plan and the scenario disagree, the plant failed...)."""
+
+
+class MissionAbort(Exception):
+    """Internal: stop the mission (tip-over)."""
+
+
+def _plan_robot_mission(plan: dict, scenario) -> tuple[RobotParams, MissionParams]:
+    try:
+        robot = RobotParams.from_scenario(plan["robot"])
+        mission = MissionParams.from_scenario(plan["mission"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"plan: 'robot' or 'mission' block missing or invalid ({exc})") from exc
+    return robot, mission
+
+
+class MissionRunner:
+    """One simulated mission (see :func:`simulate_plan`)."""
+
+    def __init__(
+        self,
+        plan: dict,
+        scenario,
+        *,
+        seed: int = 0,
+        perturbation: PlantPerturbation | None = None,
+        progress: Callable[[str], None] | None = None,
+        max_strokes: int | None = None,
+        config: PlantConfig | None = None,
+    ) -> None:
+        self.plan = plan
+        self.scenario = scenario
+        self.robot, self.mission = _plan_robot_mission(plan, scenario)
+        self.gravity = float(scenario.site.gravity)
+        self.pert = perturbation or PlantPerturbation()
+        self.progress = progress or (lambda msg: None)
+        self.max_strokes = max_strokes
+        self.dt = 1.0 / self.mission.admittance_rate
+        self.strokes = {s["id"]: s for s in plan.get("strokes", [])}
+        start = scenario.site.start
+        self.plant = Plant(
+            self.robot, scenario.panels, self.gravity, self.pert, config or PlantConfig(), base_pose=start
+        )
+        self.sensors = SensorSuite(self.plant, self.mission.tangential_rate, seed)
+        self.sag = SagModel(self.robot, self.gravity)  # nominal: what the controller assumes
+        self.rates = np.asarray(self.robot.joint_rates, dtype=float)
+        self.t = 0.0
+        self.tick = 0
+        self.tipped = False
+        self.min_wheel = math.inf
+        self.max_force = 0.0
+        self.sweep_sq, self.sweep_n = 0.0, 0
+        self.stats: list[StrokeStats] = []
+        self.cur: StrokeStats | None = None
+        self.stroke_index = -1
+        self.events: list[dict] = []
+        self.raster = CoverageRaster(scenario.panels, self.robot.pad_width)
+        self.panel_index = {p.id: k for k, p in enumerate(scenario.panels)}
+        self._last_mark: tuple[int, np.ndarray] | None = None
+        self._tangent_uv = np.array([0.0, 1.0])
+        self.log: dict[str, list] = {
+            k: []
+            for k in (
+                "t",
+                "force",
+                "force_true",
+                "force_desired",
+                "phase",
+                "stroke",
+                "q",
+                "qdot_cmd",
+                "tip",
+                "base",
+                "wheel_loads",
+                "vn_cmd",
+                "tilt",
+            )
+        }
+        self.readings: Readings = self.sensors.read(0.0)
+        self.executed_strokes: list[dict] = []
+        self.executed_drives: list[dict] = []
+        self.planned_time = 0.0
+        self.sweep_segments: list[dict] = []
+        # the planner's time model (planner.timing) sets the approach and lift-off speeds
+        self.phase_config = PhaseConfig(
+            approach_speed=timing.APPROACH_SPEED,
+            liftoff_speed=timing.LIFT_SPEED,
+            liftoff_distance=timing.APPROACH_STANDOFF,
+        )
+
+    # ------------------------------------------------------------------ ticking
+    def _step(self, phase: str, v: float, w: float, qdot, fd: float = math.nan, vn: float = 0.0) -> Readings:
+        """Command, advance the plant one control tick, read the sensors, log and measure."""
+        p = self.plant
+        qdot = np.asarray(qdot, dtype=float)
+        p.command(v, w, qdot)
+        p.step(self.dt)
+        self.t += self.dt
+        self.tick += 1
+        r = self.sensors.read(self.t)
+        self.readings = r
+        f_true = p.contact_normal_force
+        self.max_force = max(self.max_force, f_true)
+        in_sweep = phase == "sweep"
+        if self.cur is not None:
+            self.cur.add(self.t, f_true, in_sweep)
+            if in_sweep:
+                e = f_true - self.cur.fd
+                self.sweep_sq += e * e
+                self.sweep_n += 1
+            if p.contact_panel >= 0 and f_true > 0.5 * self.cur.fd:
+                self._mark_coverage(p)
+        log_now = self.tick % LOG_EVERY == 0
+        if log_now or self.tick % 5 == 0:
+            wl = p.wheel_loads()
+            self.min_wheel = min(self.min_wheel, float(wl.min()))
+        tilt = p.base_tilt()
+        if log_now:
+            L = self.log
+            L["t"].append(self.t)
+            L["force"].append(math.nan if r.force is None else r.force)
+            L["force_true"].append(f_true)
+            L["force_desired"].append(fd)
+            L["phase"].append(PH[phase])
+            L["stroke"].append(self.stroke_index)
+            L["q"].append(r.q)
+            L["qdot_cmd"].append(np.concatenate([[v, w], qdot]))
+            L["tip"].append(np.full(3, math.nan) if r.tip is None else r.tip)
+            L["base"].append(p.base_pose())
+            L["wheel_loads"].append(wl)
+            L["vn_cmd"].append(vn)
+            L["tilt"].append(tilt)
+        if tilt > p.config.tilt_tipped and not self.tipped:
+            self.tipped = True
+            self._event("tipped", f"base tilt {math.degrees(tilt):.1f} deg")
+            raise MissionAbort
+        return r
+
+    def _mark_coverage(self, p: Plant) -> None:
+        k = p.contact_panel
+        panel = self.scenario.panels[k]
+        s = panel.to_face(p.pad_position())
+        if (
+            self._last_mark is not None
+            and self._last_mark[0] == k
+            and np.hypot(*(s - self._last_mark[1])) < 0.005
+        ):
+            return
+        self._last_mark = (k, s)
+        self.raster.mark(k, float(s[0]), float(s[1]), self._tangent_uv)
+
+    def _event(self, name: str, detail: str = "") -> None:
+        ev = {
+            "t": round(self.t, 4),
+            "stroke": self.cur.id if self.cur else None,
+            "event": name,
+            "detail": detail,
+        }
+        self.events.append(ev)
+        if self.cur is not None:
+            self.cur.event(self.t, name, detail)
+
+    # --------------------------------------------------------------- motions
+    def _joint_move(self, phase: str, q_target: np.ndarray) -> bool:
+        """Coordinated joint move; stops and backs off if the force sensor feels a collision.
+
+        Returns:
+            False when the move was stopped by a collision.
+        """
+        r = self.readings
+        mv = JointMove(self.t, r.q, q_target, self.rates)
+        t_end = self.t + mv.duration
+        thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
+        while self.t < t_end:
+            rate = mv.rate(self.t)
+            f = self.readings.force
+            if f is not None and f > thr:
+                self._event("collision", f"force {f:.2f} N during {phase}: move stopped, backing off")
+                for _ in range(int(0.5 / self.dt)):
+                    self._step(phase, 0.0, 0.0, -rate)
+                for _ in range(int(0.5 / self.dt)):
+                    self._step(phase, 0.0, 0.0, np.zeros(3))
+                return False
+            self._step(phase, 0.0, 0.0, rate)
+        # servo error correction: close the remaining gap on the encoders
+        for _ in range(int(0.2 / self.dt)):
+            e = np.asarray(q_target) - self.readings.q
+            if np.all(np.abs(e) < 1e-4):
+                break
+            self._step(phase, 0.0, 0.0, np.clip(5.0 * e, -self.rates, self.rates))
+        return True
+
+    def _drive(self, leg: dict) -> None:
+        path = np.asarray(leg.get("path", []), dtype=float)
+        if path.ndim != 2 or path.shape[1] != 3 or len(path) < 1:
+            raise InputError(
+                f"plan: drives[{leg.get('from')}->{leg.get('to')}].path must be a list of [x, y, yaw]"
+            )
+        follower = PathFollower(path, self.robot.max_speed, self.robot.max_yaw_rate)
+        t_plan = float(leg.get("length", 0.0)) / self.robot.max_speed
+        t_end = self.t + 3.0 * t_plan + 30.0
+        self.progress(f"drive {leg.get('from')} -> {leg.get('to')} ({float(leg.get('length', 0.0)):.1f} m)")
+        while True:
+            v, w, done = follower.command(self.readings.base)
+            if done:
+                break
+            if self.t > t_end:
+                self._event("drive_timeout", f"leg {leg.get('from')}->{leg.get('to')} not finished")
+                break
+            self._step("drive", v, w, np.zeros(3))
+        # brake: a few ticks at rest
+        for _ in range(int(0.2 / self.dt)):
+            self._step("drive", 0.0, 0.0, np.zeros(3))
+        err = np.hypot(*(self.readings.base[:2] - path[-1, :2]))
+        self._event("arrived", f"at {leg.get('to')}, position error {err:.3f} m")
+
+    def _aim(self, point: np.ndarray, force_world=None) -> np.ndarray:
+        """Servo joints that put the sagging boom's pad on ``point`` (nominal sag model)."""
+        base = self.readings.base
+        q_rigid = inverse(base, point, self.robot)
+        q_rigid = np.clip(q_rigid, self.robot.joint_lower, self.robot.joint_upper)
+        return np.clip(
+            self.sag.servo_for(float(base[2]), q_rigid, force_world),
+            self.robot.joint_lower,
+            self.robot.joint_upper,
+        )
+
+    # ------------------------------------------------------------------- stroke
+    def _stroke(self, entry: dict, first: bool) -> None:
+        """Move to the stroke's standoff, then run :class:`control.stroke_controller.StrokeController`."""
+        sid = entry["id"]
+        try:
+            panel = self.scenario.panel(entry["panel"])
+        except KeyError as exc:
+            raise InputError(
+                f"plan: strokes[{sid}].panel {entry.get('panel')!r} is not in the scenario"
+            ) from exc
+        try:
+            stroke = Stroke.from_plan(entry, panel.normal)
+        except ControlError as exc:
+            raise InputError(f"plan: strokes[{sid}]: {exc}") from exc
+        fd = stroke.force
+        frame = stroke.frame
+        self.cur = StrokeStats(sid, fd)
+        self.stats.append(self.cur)
+        self._tangent_uv = np.array([frame.t @ panel.u, frame.t @ panel.v])
+        self._last_mark = None
+        n = frame.n
+        q_pre = self._aim(stroke.start + timing.APPROACH_STANDOFF * n)
+        phase = "deploy" if first else "move"
+        self._event(phase, f"to {np.round(q_pre, 4).tolist()}")
+        if not self._joint_move(phase, q_pre):
+            self._event("abandon", "the boom met an obstacle on its way to the stroke")
+            self.executed_strokes.append(entry)
+            return
+        ctrl = StrokeController(stroke, self.mission, self.phase_config, t0=self.t)
+        ctx = _StrokeCtx(frame)
+        n_ev = 0
+        while not ctrl.finished:
+            r = self.readings
+            f = r.force
+            _, k_eq = self._jac(ctx, f if f is not None else 0.0)
+            cmd = ctrl.step(
+                self.t,
+                f,
+                r.t if f is not None else None,
+                k_eq,
+                r.tip,
+                r.tip_time if r.tip is not None else None,
+            )
+            for ev in ctrl.events[n_ev:]:
+                self._event(ev["to"].lower(), ev["reason"])
+            n_ev = len(ctrl.events)
+            name = PHASE_OF[cmd.phase]
+            if ctrl.finished:
+                break
+            if name in ("settle", "sweep") and f is not None:
+                reason = self._stability_guard(ctx, f)
+                if reason:
+                    ctrl.abort(self.t, reason)
+                    continue
+            v_task = cmd.vector
+            scale = self._command_task(name, ctx, v_task, f if f is not None else 0.0, fd)
+            ctrl.take_achieved(v_task * scale)
+        self.sweep_segments.extend(ctrl.sweep_segments)
+        self.executed_strokes.append(entry)
+
+    def _stability_guard(self, ctx, force: float) -> str | None:
+        """Deflected-boom stability margin with the measured force, at 50 Hz (fallback until the WBC)."""
+        if self.tick < ctx.guard_tick + max(1, int(0.02 / self.dt)):
+            return None
+        ctx.guard_tick = self.tick
+        base = self.readings.base
+        m = deflected_margin_force(
+            float(base[2]), self.readings.q, force * ctx.frame.n, self.robot, self.gravity
+        )
+        if m < self.robot.stability_margin:
+            return f"stability margin {m:.3f} m below {self.robot.stability_margin:.3f} m"
+        return None
+
+    def _jac(self, ctx, force: float) -> tuple[np.ndarray, float]:
+        """Jacobian and k_eq at the estimated deflected boom (refreshed at 10 Hz)."""
+        if ctx.jac is None or self.tick >= ctx.jac_tick + max(1, int(0.1 / self.dt)):
+            base_yaw = float(self.readings.base[2])
+            ctx.jac, q_act = self.sag.effective_jacobian(
+                base_yaw, self.readings.q, max(force, 0.0) * ctx.frame.n
+            )
+            ctx.k_eq = task_stiffness(
+                boom_jacobian(base_yaw, q_act)[:, :2],
+                self.robot.yaw_stiffness,
+                self.robot.pitch_stiffness,
+                ctx.frame.n,
+                self.robot.pad_stiffness,
+            )
+            ctx.jac_tick = self.tick
+        return ctx.jac, ctx.k_eq
+
+    def _command_task(self, phase: str, ctx, v_task: np.ndarray, force: float, fd: float) -> float:
+        """Map ``[v_n, v_t, v_l]`` to joint rates and step; returns the uniform scale achieved."""
+        J, _ = self._jac(ctx, force)
+        v_world = ctx.frame.to_world(v_task)
+        qd, scale = task_to_joint_rates(J, v_world, self.rates)
+        self._step(
+            phase,
+            0.0,
+            0.0,
+            qd,
+            fd=fd if phase in ("settle", "sweep", "hold") else math.nan,
+            vn=float(v_task[0]) * scale,
+        )
+        return scale
+
+    # ------------------------------------------------------------------ mission
+    def run(self) -> None:
+        plan = self.plan
+        stances = plan.get("stances", [])
+        drives = plan.get("drives", [])
+        by_to = {d.get("to"): d for d in drives}
+        budget = math.inf if self.max_strokes is None else int(self.max_strokes)
+        done_strokes = 0
+        r = self.robot
+        stow = timing.stow_q(r)
+        try:
+            for si, stance in enumerate(stances):
+                if done_strokes >= budget:
+                    break
+                leg = by_to.get(stance["id"])
+                if leg is not None:
+                    self._drive(leg)
+                    self.executed_drives.append(leg)
+                ids = [s for s in stance.get("strokes", []) if s in self.strokes]
+                ids = ids[: max(0, int(min(budget - done_strokes, len(ids))))]
+                todo = []
+                for k, sid in enumerate(ids):
+                    self.stroke_index = list(self.strokes).index(sid)
+                    self.progress(
+                        f"stance {stance['id']} ({si + 1}/{len(stances)}) stroke {sid} "
+                        f"({k + 1}/{len(ids)}) t = {self.t:.0f} s"
+                    )
+                    self._stroke(self.strokes[sid], first=(k == 0))
+                    todo.append(self.strokes[sid])
+                    done_strokes += 1
+                self.cur = None
+                self.stroke_index = -1
+                self._event("stow", "retract the extension, then yaw and pitch")
+                q_now = self.readings.q
+                self._joint_move("stow", np.array([q_now[0], q_now[1], stow[2]]))
+                self._joint_move("stow", stow)
+                self._account(todo)
+            last = next((d for d in drives if d.get("to") == "start"), None)
+            if last is not None and self.max_strokes is None:
+                self._drive(last)
+                self.executed_drives.append(last)
+        except MissionAbort:
+            self.progress(f"mission aborted at t = {self.t:.1f} s: the rover tipped over")
+        self.planned_time += sum(float(d.get("length", 0.0)) for d in self.executed_drives) / r.max_speed
+
+    def _account(self, strokes: list[dict]) -> None:
+        """Add the planner's time model of these strokes (one stance) to ``planned_time``."""
+        items = []
+        for s in strokes:
+            ln = float(np.linalg.norm(np.asarray(s["end"]) - np.asarray(s["start"])))
+            items.append((ln, float(s.get("speed", self.mission.sweep_speed)), s["q_start"], s["q_end"]))
+        sweep, deploy = timing.stance_times(items, self.robot)
+        self.planned_time += sweep + deploy
+
+    # ------------------------------------------------------------------ results
+    def planned_coverage(self) -> float:
+        """Planner coverage (exact rectangle union) of the strokes that were run."""
+        rects: dict[int, list] = {}
+        w = self.robot.pad_width
+        for s in self.executed_strokes:
+            k = self.panel_index[s["panel"]]
+            p = self.scenario.panels[k]
+            a, b = p.to_face(np.asarray(s["start"])), p.to_face(np.asarray(s["end"]))
+            if abs(a[0] - b[0]) <= abs(a[1] - b[1]):  # along v
+                c = 0.5 * (a[0] + b[0])
+                rects.setdefault(k, []).append((c - w / 2, c + w / 2, min(a[1], b[1]), max(a[1], b[1])))
+            else:
+                c = 0.5 * (a[1] + b[1])
+                rects.setdefault(k, []).append((min(a[0], b[0]), max(a[0], b[0]), c - w / 2, c + w / 2))
+        area = sum(p.area for p in self.scenario.panels)
+        cov = sum(coverage_areas(self.scenario.panels[k], rs)[0] for k, rs in rects.items())
+        return cov / area if area > 0 else 0.0
+
+    def metrics(self, wall: float) -> dict:
+        out = {
+            "format": METRICS_FORMAT,
+            "plan_sha256": self.plan.get("_sha256", ""),
+            "strokes": [s.to_dict() for s in self.stats],
+            "rms_force_error": math.sqrt(self.sweep_sq / self.sweep_n) if self.sweep_n else None,
+            "max_force": self.max_force,
+            "coverage_planned": self.planned_coverage(),
+            "coverage_achieved": self.raster.total(),
+            "coverage_per_face": {
+                p.id: f for p, f in zip(self.scenario.panels, self.raster.fractions(), strict=True)
+            },
+            "min_wheel_load": self.min_wheel if math.isfinite(self.min_wheel) else None,
+            "tipped": self.tipped,
+            "mission_time": self.t,
+            "mission_time_planned": self.planned_time,
+            "sim_seconds": self.plant.time,
+            "wall_seconds": wall,
+            "strokes_run": len(self.stats),
+            "strokes_planned": len(self.strokes),
+            "perturbation": self.pert.to_dict(),
+            "events": self.events,
+            "mujoco_warnings": self.plant.warnings(),
+        }
+        return out
+
+    def log_arrays(self) -> dict[str, np.ndarray]:
+        L = self.log
+        out = {}
+        for k, v in L.items():
+            if k in ("phase", "stroke"):
+                out[k] = np.asarray(v, dtype=np.int16)
+            elif k in ("q", "qdot_cmd", "tip", "base", "wheel_loads"):
+                width = {"q": 3, "qdot_cmd": 5, "tip": 3, "base": 3, "wheel_loads": 4}[k]
+                out[k] = np.asarray(v, dtype=np.float32).reshape(-1, width)
+            elif k == "t":
+                out[k] = np.asarray(v, dtype=np.float64)
+            else:
+                out[k] = np.asarray(v, dtype=np.float32)
+        out["phase_names"] = np.asarray(PHASES)
+        out["stroke_ids"] = np.asarray(list(self.strokes) or [""])
+        return out
+
+
+class _StrokeCtx:
+    """Mutable per-stroke state of the joint mapping."""
+
+    def __init__(self, frame) -> None:
+        self.frame = frame
+        self.jac = None
+        self.k_eq = 1.0
+        self.jac_tick = -(10**9)
+        self.guard_tick = -(10**9)
+
+
+def plan_sha256(plan: dict) -> str:
+    """SHA-256 of the plan's canonical JSON (used when the file's bytes are not at hand)."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(plan, sort_keys=True).encode()).hexdigest()
 
 
 def simulate_plan(
@@ -21,18 +566,69 @@ def simulate_plan(
 
     Args:
         plan: a ``lunarsweep.plan/1`` mapping (``json.load`` of ``plan.json``).
+            An extra key ``_sha256`` (the file's digest) is used for
+            ``plan_sha256`` when present; otherwise the canonical JSON is hashed.
         scenario: the :class:`planner.field.Scenario` the plan was made from
-            (panels for the plant's faces, the site gravity).
+            (panels for the plant's faces, the site gravity and start).
         seed: seeds every sensor noise source.
         perturbation: plant differences (the controller keeps the nominal settings);
             ``None`` = nominal plant.
         outdir: when given, ``metrics.json``, ``log.npz``, ``force.png`` and
             ``coverage.png`` are written there.
-        progress: called with one-line progress messages (e.g. ``print`` to stderr).
-        max_strokes: run at most this many strokes (drives to skipped stances are
-            skipped as well); ``None`` = the whole plan.
+        progress: called with one-line progress messages (e.g. a print to stderr).
+        max_strokes: run at most this many strokes (later stances, the drives to
+            them and the return drive are skipped); ``None`` = the whole plan.
 
     Returns:
-        The metrics mapping (``format: lunarsweep.metrics/1``, see ``sim/metrics.py``).
+        The metrics mapping (``format: lunarsweep.metrics/1``, see :mod:`sim.metrics`).
+
+    Raises:
+        InputError: the plan does not fit the scenario (a missing key, an unknown panel).
+        SimulationError: the plant failed numerically.
     """
-    raise NotImplementedError("sim.runner.simulate_plan: the plant and runner are being written (issue 6)")
+    t0 = time.perf_counter()
+    if plan.get("format") != "lunarsweep.plan/1":
+        raise InputError(f"plan: format must be 'lunarsweep.plan/1', got {plan.get('format')!r}")
+    plan = dict(plan)
+    plan.setdefault("_sha256", plan_sha256({k: v for k, v in plan.items() if k != "_sha256"}))
+    runner = MissionRunner(
+        plan, scenario, seed=seed, perturbation=perturbation, progress=progress, max_strokes=max_strokes
+    )
+    try:
+        runner.run()
+    except LunarsweepError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise InputError(f"plan: malformed entry ({type(exc).__name__}: {exc})") from exc
+    metrics = runner.metrics(time.perf_counter() - t0)
+    if outdir is not None:
+        write_outputs(runner, metrics, outdir)
+        metrics["wall_seconds"] = time.perf_counter() - t0
+        _write_json(Path(outdir) / "metrics.json", metrics)
+    return metrics
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=float))
+    tmp.replace(path)
+
+
+def write_outputs(runner: MissionRunner, metrics: dict, outdir: str) -> None:
+    """``metrics.json``, ``log.npz``, ``force.png`` and ``coverage.png`` in ``outdir``."""
+    from sim.plots import coverage_plot, force_plot
+
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    arrays = runner.log_arrays()
+    np.savez_compressed(out / "log.npz", **arrays)
+    _write_json(out / "metrics.json", metrics)
+    force_plot(arrays, out / "force.png")
+    coverage_plot(runner.raster, runner.scenario.panels, out / "coverage.png")
+
+
+def _stderr(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+__all__ = ["simulate_plan", "MissionRunner", "PHASES", "SimulationError", "forward"]

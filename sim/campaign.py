@@ -1,0 +1,1051 @@
+r"""Monte Carlo campaigns: run one plan many times on perturbed plants and summarise.
+
+``lunarsweep campaign PLAN --runs N -o DIR`` samples ``N`` plant perturbations
+from a campaign (:mod:`sim.campaign_spec`), simulates the plan once per
+perturbation on a local process pool (or a Ray cluster) and writes
+
+- ``DIR/campaign.json``: the resolved campaign, the plan's digest and the
+  nominal reference run (written once; ``--resume`` checks it);
+- ``DIR/runs.jsonl``: one JSON record per finished run, appended and flushed
+  as each run finishes (a run that raises is recorded with its error);
+- ``DIR/summary.json`` and ``DIR/summary.png``: success rate, distributions,
+  correlations of parameters with failure and with RMS force error.
+
+A run succeeds when the rover did not tip, the largest contact force stayed at
+or below ``mission.force_limit`` and ``coverage_achieved >= 0.99 *
+coverage_planned``. The summary is computed from the records sorted by index;
+everything that differs between reruns (wall times, worker count, backend) is
+under its ``timing`` key only.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from control.errors import InputError, LunarsweepError
+from sim.campaign_spec import (
+    Campaign,
+    CampaignError,
+    default_campaign,
+    load_campaign,
+    make_perturbation,
+    run_seed,
+    sample_dropouts,
+    sample_parameters,
+)
+
+SUMMARY_FORMAT = "lunarsweep.campaign-summary/1"
+STATE_FORMAT = "lunarsweep.campaign-state/1"
+COVERAGE_FRACTION = 0.99  # a run must achieve this share of the planned coverage [1]
+PERCENTILES = (5, 25, 50, 75, 95)
+
+#: metrics kept in each run record (the simulator's keys)
+METRIC_KEYS = (
+    "rms_force_error",
+    "max_force",
+    "coverage_planned",
+    "coverage_achieved",
+    "min_wheel_load",
+    "min_stability_margin",
+    "tipped",
+    "mission_time",
+    "sim_seconds",
+)
+#: metrics whose distribution the summary reports
+SUMMARY_METRICS = (
+    "rms_force_error",
+    "max_force",
+    "min_stability_margin",
+    "min_wheel_load",
+    "mission_time",
+    "coverage_ratio",
+)
+
+RunFn = Callable[..., dict]
+
+
+class MissingExtraError(LunarsweepError):
+    """An optional package (extra) that the requested feature needs is not installed."""
+
+
+RAY_INSTALL = "pip install 'lunarsweep[ray]'  (or: pip install 'ray[default]')"
+
+
+# --------------------------------------------------------------------------- one run
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Inputs of one run: everything a worker needs besides the plan and scenario."""
+
+    index: int  # run index, or -1 for the nominal reference run
+    seed: int  # simulator seed
+    params: dict  # campaign parameter values
+    perturbation: dict  # PlantPerturbation.to_dict()
+    max_strokes: int | None = None
+
+
+def _metrics_subset(metrics: dict) -> dict:
+    out = {k: _jsonable(metrics.get(k)) for k in METRIC_KEYS}
+    strokes = metrics.get("strokes")
+    out["strokes"] = len(strokes) if isinstance(strokes, list) else None
+    if out["min_stability_margin"] is None:
+        out["min_stability_margin"] = _jsonable(_margin_from_strokes(strokes))
+    return out
+
+
+def _margin_from_strokes(strokes) -> float | None:
+    """Smallest per-stroke stability margin when the simulator reports one per stroke."""
+    if not isinstance(strokes, list):
+        return None
+    vals = [s.get("min_stability_margin") for s in strokes if isinstance(s, dict)]
+    vals = [float(v) for v in vals if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    return min(vals) if vals else None
+
+
+def _jsonable(v):
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(float(v)) else None
+    return v
+
+
+def judge(metrics: dict | None, force_limit: float) -> tuple[bool, list[str]]:
+    """Success flag and failure reasons of one run's metrics subset.
+
+    Reasons: ``error`` (the run raised), ``tipped``, ``force_over_limit`` (``max_force >
+    force_limit``), ``coverage_short`` (``coverage_achieved < 0.99 coverage_planned``),
+    ``missing_metric`` (a metric needed for the verdict is absent or not finite).
+    """
+    if metrics is None:
+        return False, ["error"]
+    reasons: list[str] = []
+    tipped, fmax = metrics.get("tipped"), metrics.get("max_force")
+    cov, planned = metrics.get("coverage_achieved"), metrics.get("coverage_planned")
+    if tipped is None or fmax is None or cov is None or planned is None:
+        reasons.append("missing_metric")
+    if tipped:
+        reasons.append("tipped")
+    if fmax is not None and fmax > force_limit:
+        reasons.append("force_over_limit")
+    if cov is not None and planned is not None and cov < COVERAGE_FRACTION * planned:
+        reasons.append("coverage_short")
+    return not reasons, reasons
+
+
+def _default_run_fn() -> RunFn:
+    from sim.runner import simulate_plan
+
+    return simulate_plan
+
+
+def execute_run(spec: RunSpec, plan: dict, scenario, run_fn: RunFn | None = None) -> dict:
+    """Simulate one run and return its record (never raises for a failing simulation).
+
+    Returns:
+        ``{index, seed, params, perturbation, metrics, success, failures, error, wall_seconds}``;
+        ``error`` is ``None`` or ``"ExceptionType: message"`` (then ``traceback`` holds the
+        last frames and ``metrics`` is ``None``).
+    """
+    from sim.perturb import PlantPerturbation
+
+    fn = run_fn or _default_run_fn()
+    t0 = time.perf_counter()
+    record = {
+        "index": spec.index,
+        "seed": spec.seed,
+        "params": spec.params,
+        "perturbation": spec.perturbation,
+        "metrics": None,
+        "error": None,
+    }
+    try:
+        metrics = fn(
+            plan,
+            scenario,
+            seed=spec.seed,
+            perturbation=PlantPerturbation.from_dict(spec.perturbation),
+            max_strokes=spec.max_strokes,
+        )
+        record["metrics"] = _metrics_subset(metrics)
+        if spec.index < 0:  # the reference run also keeps its contact intervals
+            record["contact_windows"] = contact_windows(metrics)
+    except Exception as exc:  # noqa: BLE001 - a failing run is a result, not a crash
+        record["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:500]
+        record["traceback"] = "".join(traceback.format_exception(exc)[-3:])[-2000:]
+    ok, reasons = judge(record["metrics"], float(plan["mission"]["force_limit"]))
+    record["success"], record["failures"] = ok, reasons
+    record["wall_seconds"] = round(time.perf_counter() - t0, 3)
+    return record
+
+
+def contact_windows(metrics: dict) -> list[list[float]]:
+    """Intervals [s] of mission time in which the pad was in contact, from the per-stroke metrics.
+
+    Reads ``(t_contact, t_end)``-like keys of each stroke entry when the simulator reports
+    them (``t_contact``/``t_liftoff``, ``t_sweep_start``/``t_sweep_end``, ``t_start``/``t_end``);
+    returns ``[]`` when it does not.
+    """
+    pairs = (("t_contact", "t_liftoff"), ("t_sweep_start", "t_sweep_end"), ("t_start", "t_end"))
+    out: list[list[float]] = []
+    for s in metrics.get("strokes") or []:
+        if not isinstance(s, dict):
+            continue
+        for a, b in pairs:
+            t0, t1 = s.get(a), s.get(b)
+            if isinstance(t0, (int, float)) and isinstance(t1, (int, float)) and t1 > t0:
+                out.append([float(t0), float(t1)])
+                break
+    return out
+
+
+# worker-process state of the local pool (set once per worker by _init_worker)
+_WORKER: dict = {}
+
+
+def _init_worker(plan: dict, scenario, run_fn: RunFn | None) -> None:
+    _WORKER.update(plan=plan, scenario=scenario, run_fn=run_fn)
+
+
+def _pool_task(spec: RunSpec) -> dict:
+    return execute_run(spec, _WORKER["plan"], _WORKER["scenario"], _WORKER["run_fn"])
+
+
+# --------------------------------------------------------------------------- executors
+
+
+def _terminate_pool(ex) -> None:
+    term = getattr(ex, "terminate_workers", None)  # Python >= 3.14
+    if term is not None:
+        term()
+        return
+    for p in list((getattr(ex, "_processes", None) or {}).values()):
+        p.terminate()
+
+
+def _pool_map(
+    specs: list[RunSpec], plan: dict, scenario, run_fn: RunFn | None, workers: int
+) -> Iterator[dict]:
+    """Run ``specs`` on a spawn-context process pool and yield records as they finish.
+
+    A worker that dies (a crash in native code, not a Python exception) breaks the pool:
+    the runs that had not finished are then run one at a time on a single worker, so the
+    run that kills its process is identified and recorded with a ``WorkerCrash`` error.
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = multiprocessing.get_context("spawn")  # MuJoCo/OMPL objects are not fork-safe
+
+    def make(n: int) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            n, mp_context=ctx, initializer=_init_worker, initargs=(plan, scenario, run_fn)
+        )
+
+    done: set[int] = set()
+    broken = False
+    ex = make(max(1, min(workers, len(specs))))
+    try:
+        futures = {ex.submit(_pool_task, s): s for s in specs}
+        for f in as_completed(futures):
+            try:
+                rec = f.result()
+            except BrokenProcessPool:
+                broken = True
+                continue
+            done.add(futures[f].index)
+            yield rec
+        ex.shutdown(wait=True)
+    except BaseException:
+        _terminate_pool(ex)
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    if not broken:
+        return
+    ex = None
+    try:
+        for s in (s for s in specs if s.index not in done):
+            ex = ex or make(1)
+            try:
+                rec = ex.submit(_pool_task, s).result()
+            except BrokenProcessPool:
+                rec = _crash_record(s, plan)
+                ex.shutdown(wait=False)
+                ex = None
+            yield rec
+        if ex is not None:
+            ex.shutdown(wait=True)
+    except BaseException:
+        if ex is not None:
+            _terminate_pool(ex)
+            ex.shutdown(wait=False, cancel_futures=True)
+        raise
+
+
+def _crash_record(spec: RunSpec, plan: dict) -> dict:
+    rec = {
+        "index": spec.index,
+        "seed": spec.seed,
+        "params": spec.params,
+        "perturbation": spec.perturbation,
+        "metrics": None,
+        "error": "WorkerCrash: the worker process died during this run (a crash in native code?)",
+    }
+    rec["success"], rec["failures"] = judge(None, float(plan["mission"]["force_limit"]))
+    rec["wall_seconds"] = None
+    return rec
+
+
+def _import_ray():
+    try:
+        import ray
+    except ImportError as exc:
+        raise MissingExtraError(
+            f"--ray needs the optional package 'ray', which is not installed: {RAY_INSTALL}"
+        ) from exc
+    return ray
+
+
+def _ray_map(
+    specs: list[RunSpec], plan: dict, scenario, run_fn: RunFn | None, workers: int | None, address: str
+) -> Iterator[dict]:
+    """Run ``specs`` as Ray tasks (``address`` ``local`` starts a local instance) and yield records."""
+    ray = _import_ray()
+    started = False
+    if not ray.is_initialized():
+        if address == "local":
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
+        else:
+            ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+        started = True
+    remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+    inflight: dict = {}
+    try:
+        plan_ref, scen_ref = ray.put(plan), ray.put(scenario)
+        limit = workers or len(specs)
+        queue = list(specs)
+        while queue or inflight:
+            while queue and len(inflight) < limit:
+                s = queue.pop(0)
+                inflight[remote.remote(s, plan_ref, scen_ref, run_fn)] = s
+            ready, _ = ray.wait(list(inflight), num_returns=1)
+            for ref in ready:
+                s = inflight.pop(ref)
+                try:
+                    rec = ray.get(ref)
+                except ray.exceptions.RayError as exc:  # the task's worker died
+                    rec = _crash_record(s, plan)
+                    rec["error"] = f"WorkerCrash: {type(exc).__name__}: {str(exc).splitlines()[0][:300]}"
+                yield rec
+    except BaseException:
+        for ref in inflight:
+            ray.cancel(ref, force=True)
+        raise
+    finally:
+        if started:
+            ray.shutdown()
+
+
+# --------------------------------------------------------------------------- records file
+
+
+def read_records(path: str | Path, repair: bool = False) -> list[dict]:
+    """Records of ``runs.jsonl`` in file order, tolerating a truncated last line.
+
+    Args:
+        repair: cut the file back to its last complete record (so appends start on a
+            fresh line); a damaged line other than the last is an error.
+
+    Raises:
+        CampaignError: a line before the last is not a JSON record.
+    """
+    p = Path(path)
+    if not p.exists():
+        return []
+    data = p.read_bytes()
+    records: list[dict] = []
+    good_end = 0
+    pos = 0
+    lines = data.split(b"\n")
+    for i, raw in enumerate(lines):
+        end = pos + len(raw) + 1
+        last = i == len(lines) - 1 or (i == len(lines) - 2 and lines[-1] == b"")
+        if raw.strip():
+            try:
+                rec = json.loads(raw)
+                if not isinstance(rec, dict) or not isinstance(rec.get("index"), int):
+                    raise ValueError("not a run record")
+                complete = i < len(lines) - 1  # newline-terminated
+            except ValueError as exc:
+                if last:
+                    break
+                raise CampaignError(
+                    [
+                        f"{p}:{i + 1}: run record: not valid ({exc}); the file is damaged "
+                        "before its last line: move it away and rerun"
+                    ]
+                ) from exc
+            if not complete:
+                break
+            records.append(rec)
+        good_end = min(end, len(data))
+        pos = end
+    if repair and good_end < len(data):
+        with open(p, "r+b") as f:
+            f.truncate(good_end)
+    return records
+
+
+def unique_records(records: Iterable[dict], runs: int) -> list[dict]:
+    """First record of each index in ``[0, runs)``, sorted by index."""
+    seen: dict[int, dict] = {}
+    for r in records:
+        i = r["index"]
+        if 0 <= i < runs and i not in seen:
+            seen[i] = r
+    return [seen[i] for i in sorted(seen)]
+
+
+# --------------------------------------------------------------------------- summary
+
+
+def _stats(values: list[float]) -> dict:
+    a = np.asarray([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    if a.size == 0:
+        return {"n": 0}
+    out = {"n": int(a.size), "mean": float(a.mean()), "std": float(a.std()), "min": float(a.min())}
+    for q, v in zip(PERCENTILES, np.percentile(a, PERCENTILES), strict=True):
+        out[f"p{q}"] = float(v)
+    out["max"] = float(a.max())
+    return out
+
+
+def _pearson(x: np.ndarray, y: np.ndarray) -> tuple[float | None, float | None]:
+    """Pearson r and two-sided p; ``(None, None)`` when either side is constant or n < 3."""
+    if x.size < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return None, None
+    from scipy import stats
+
+    r, p = stats.pearsonr(x, y)
+    return float(r), float(p)
+
+
+def _spearman(x: np.ndarray, y: np.ndarray) -> tuple[float | None, float | None]:
+    if x.size < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return None, None
+    from scipy import stats
+
+    r, p = stats.spearmanr(x, y)
+    return float(r), float(p)
+
+
+def _coverage_ratio(m: dict) -> float | None:
+    cov, planned = m.get("coverage_achieved"), m.get("coverage_planned")
+    if cov is None or planned is None or planned <= 0:
+        return None
+    return float(cov) / float(planned)
+
+
+def summarize(
+    records: list[dict], campaign: Campaign, plan: dict, runs: int, reference: dict | None = None
+) -> dict:
+    r"""The campaign summary from run records (sorted by index, one per index).
+
+    Correlations per varied parameter (and the ``force_dropout`` indicator when the
+    fault is enabled): ``failure_r`` is the point-biserial correlation (Pearson r of the
+    value with the failure indicator, 1 = failed, errors count as failures),
+    ``rms_rho`` the Spearman rank correlation with RMS force error and ``margin_rho``
+    with the minimum stability margin, each with its two-sided p-value; ``null`` when
+    either side is constant.
+    """
+    recs = unique_records(records, runs)
+    force_limit = float(plan["mission"]["force_limit"])
+    n = len(recs)
+    ok = [bool(r["success"]) for r in recs]
+    reasons: dict[str, int] = {}
+    for r in recs:
+        for reason in r["failures"]:
+            reasons[reason] = reasons.get(reason, 0) + 1
+    done = [r for r in recs if r["metrics"] is not None]
+    metric_values: dict[str, list] = {k: [] for k in SUMMARY_METRICS}
+    for r in done:
+        m = r["metrics"]
+        for k in SUMMARY_METRICS:
+            metric_values[k].append(_coverage_ratio(m) if k == "coverage_ratio" else m.get(k))
+    fail = np.array([0.0 if s else 1.0 for s in ok])
+    names = sorted(campaign.parameters)
+    columns = {name: np.array([float(r["params"][name]) for r in recs]) for name in names}
+    if campaign.force_dropout is not None:
+        columns["force_dropout"] = np.array(
+            [1.0 if r["perturbation"]["force_dropouts"] else 0.0 for r in recs]
+        )
+    done_idx = np.array([r["metrics"] is not None for r in recs], dtype=bool)
+    correlations: dict[str, dict] = {}
+    for name, x in columns.items():
+        entry: dict = {}
+        entry["failure_r"], entry["failure_p"] = _pearson(x, fail)
+        for key, metric in (("rms", "rms_force_error"), ("margin", "min_stability_margin")):
+            vals = np.array([_num(r["metrics"].get(metric)) if r["metrics"] else np.nan for r in recs])
+            sel = done_idx & np.isfinite(vals)
+            entry[f"{key}_rho"], entry[f"{key}_p"] = _spearman(x[sel], vals[sel])
+        if fail.any() and not fail.all():
+            entry["mean_if_failed"] = float(x[fail == 1].mean())
+            entry["mean_if_succeeded"] = float(x[fail == 0].mean())
+        correlations[name] = entry
+    ranked = sorted(
+        (k for k, v in correlations.items() if v["failure_r"] is not None),
+        key=lambda k: -abs(correlations[k]["failure_r"]),
+    )
+    summary = {
+        "format": SUMMARY_FORMAT,
+        "campaign": campaign.to_dict() | {"runs": runs, "fingerprint": campaign.fingerprint()},
+        "plan": {"scenario": plan.get("scenario"), "sha256": plan_digest(plan)},
+        "criteria": {
+            "tipped": False,
+            "max_force_at_most": force_limit,
+            "coverage_fraction_of_planned": COVERAGE_FRACTION,
+        },
+        "runs": runs,
+        "recorded": n,
+        "missing": sorted(set(range(runs)) - {r["index"] for r in recs}),
+        "errors": sum(1 for r in recs if r["error"] is not None),
+        "success": {
+            "count": int(sum(ok)),
+            "rate": (sum(ok) / n) if n else None,
+            "failures_by_reason": dict(sorted(reasons.items())),
+            "failed_runs": [r["index"] for r, s in zip(recs, ok, strict=True) if not s],
+        },
+        "metrics": {k: _stats([_num(v) for v in vals]) for k, vals in metric_values.items()},
+        "correlations": correlations,
+        "failure_correlates": ranked,
+        "nominal": _reference_digest(reference),
+    }
+    return summary
+
+
+def _num(v) -> float:
+    if v is None or isinstance(v, bool):
+        return float("nan") if v is None else float(v)
+    return float(v)
+
+
+def _reference_digest(reference: dict | None) -> dict | None:
+    if not reference:
+        return None
+    return {k: reference.get(k) for k in ("seed", "metrics", "success", "failures", "error")}
+
+
+def plan_digest(plan: dict) -> str:
+    """sha256 of the plan as canonical JSON (sorted keys, compact) [hex]."""
+    text = json.dumps(plan, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def plot_summary(summary: dict, records: list[dict], path: str | Path) -> None:
+    """Write ``summary.png``: metric histograms (failed runs stacked in red) and correlation bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    recs = unique_records(records, summary["runs"])
+    panels = [
+        ("rms_force_error", "RMS force error [N]"),
+        ("max_force", "max contact force [N]"),
+        ("min_stability_margin", "min stability margin [m]"),
+        ("min_wheel_load", "min wheel load [N]"),
+        ("mission_time", "mission time [s]"),
+    ]
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+    axes = axes.ravel()
+    for ax, (key, label) in zip(axes, panels, strict=False):
+        good = [r["metrics"].get(key) for r in recs if r["metrics"] and r["success"]]
+        bad = [r["metrics"].get(key) for r in recs if r["metrics"] and not r["success"]]
+        good = [v for v in good if isinstance(v, (int, float)) and math.isfinite(v)]
+        bad = [v for v in bad if isinstance(v, (int, float)) and math.isfinite(v)]
+        if good or bad:
+            ax.hist(
+                [good, bad],
+                bins=min(20, max(5, len(recs) // 3)),
+                stacked=True,
+                color=["tab:blue", "tab:red"],
+                label=["success", "failed"],
+            )
+            ax.legend(fontsize=8)
+            s = summary["metrics"].get(key, {})
+            if s.get("n"):
+                ax.axvline(s["p50"], color="k", lw=1, ls="--")
+                ax.set_title(f"{label}\np50 {s['p50']:.3g}, p5 {s['p5']:.3g}, p95 {s['p95']:.3g}", fontsize=9)
+            if key == "max_force":
+                ax.axvline(summary["criteria"]["max_force_at_most"], color="tab:red", lw=1.5, label="limit")
+        else:
+            ax.text(
+                0.5, 0.5, "not reported by the simulator", ha="center", va="center", transform=ax.transAxes
+            )
+            ax.set_title(label, fontsize=9)
+        ax.set_xlabel(label)
+        ax.set_ylabel("runs")
+    ax = axes[-1]
+    corr = summary["correlations"]
+    names = list(corr)
+    y = np.arange(len(names))
+    fr = [corr[k]["failure_r"] or 0.0 for k in names]
+    rr = [corr[k]["rms_rho"] or 0.0 for k in names]
+    ax.barh(y - 0.2, fr, height=0.4, color="tab:red", label="failure (point-biserial r)")
+    ax.barh(y + 0.2, rr, height=0.4, color="tab:blue", label="RMS force error (Spearman rho)")
+    ax.set_yticks(y, names, fontsize=8)
+    ax.set_xlim(-1, 1)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.invert_yaxis()
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title("correlation with failure / RMS force error", fontsize=9)
+    succ = summary["success"]
+    rate = "n/a" if succ["rate"] is None else f"{100 * succ['rate']:.1f} %"
+    fig.suptitle(
+        f"campaign seed {summary['campaign']['seed']}: {summary['recorded']}/{summary['runs']} runs, "
+        f"success {succ['count']}/{summary['recorded']} ({rate}), errors {summary['errors']}; "
+        f"failures {succ['failures_by_reason'] or 'none'}",
+        fontsize=11,
+    )
+    fig.tight_layout()
+    tmp = Path(path).with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=90)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+# --------------------------------------------------------------------------- progress
+
+
+class ProgressBar:
+    """A progress bar on stderr: runs done/total, failures, errors, ETA.
+
+    On a terminal it redraws one line with ``\\r``; elsewhere (a log file, CI) it prints a
+    line at every tenth of the campaign instead.
+    """
+
+    def __init__(self, total: int, done: int = 0, stream=None, width: int = 28):
+        self.total, self.done, self.failed, self.errors = total, done, 0, 0
+        self.start_done, self.t0 = done, time.monotonic()
+        self.stream = stream if stream is not None else sys.stderr
+        isatty = getattr(self.stream, "isatty", None)
+        self.tty = bool(isatty and isatty())
+        self.width = width
+        self._last_tenth = -1
+        self.draw()
+
+    def update(self, record: dict) -> None:
+        self.done += 1
+        self.failed += 0 if record["success"] else 1
+        self.errors += 0 if record["error"] is None else 1
+        self.draw()
+
+    def line(self) -> str:
+        frac = self.done / self.total if self.total else 1.0
+        fill = int(round(self.width * frac))
+        new = self.done - self.start_done
+        left = self.total - self.done
+        if new > 0 and left > 0:
+            eta = (time.monotonic() - self.t0) / new * left
+            eta_s = f"ETA {int(eta // 60)}:{int(eta % 60):02d}"
+        else:
+            eta_s = "ETA --:--" if left else "done"
+        return (
+            f"campaign [{'#' * fill}{'.' * (self.width - fill)}] {self.done}/{self.total} runs  "
+            f"{self.failed} failed  {self.errors} errors  {eta_s}"
+        )
+
+    def draw(self) -> None:
+        if self.tty:
+            self.stream.write("\r" + self.line() + "   ")
+        else:
+            tenth = int(10 * self.done / self.total) if self.total else 10
+            if tenth == self._last_tenth:
+                return
+            self._last_tenth = tenth
+            self.stream.write(self.line() + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+# --------------------------------------------------------------------------- the campaign
+
+
+@dataclass
+class CampaignResult:
+    """What :func:`run_campaign` produced."""
+
+    summary: dict
+    records: list[dict]  # one per index in [0, runs), sorted
+    completed: bool  # every run of [0, runs) is recorded
+    new_runs: int  # runs executed by this call
+
+
+def _state(campaign: Campaign, plan: dict) -> dict:
+    return {
+        "format": STATE_FORMAT,
+        "campaign": campaign.definition(),
+        "fingerprint": campaign.fingerprint(),
+        "plan_sha256": plan_digest(plan),
+        "scenario": plan.get("scenario"),
+    }
+
+
+def _check_state(path: Path, want: dict) -> dict:
+    try:
+        have = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise CampaignError(
+            [
+                f"{path}: (file): cannot read the campaign state ({exc}); "
+                "remove the directory or choose another -o"
+            ]
+        ) from exc
+    problems = []
+    for key in ("plan_sha256", "fingerprint"):
+        if have.get(key) != want[key]:
+            what = "plan" if key == "plan_sha256" else "campaign (seed, parameters, faults, max_strokes)"
+            problems.append(
+                f"{path}: {key}: this directory holds a campaign of another {what}; resume with the "
+                "same plan and campaign, or choose another -o"
+            )
+    if problems:
+        raise CampaignError(problems)
+    return have
+
+
+def _windows(campaign: Campaign, reference: dict) -> list[tuple[float, float]]:
+    fault = campaign.force_dropout
+    if fault is None:
+        return []
+    if isinstance(fault.window, tuple):
+        return [fault.window]
+    if fault.window == "contact" and reference.get("contact_windows"):
+        return [tuple(w) for w in reference["contact_windows"]]
+    m = reference.get("metrics") or {}
+    t_end = m.get("sim_seconds") or m.get("mission_time") or 0.0
+    return [(0.0, float(t_end))] if t_end else []
+
+
+def run_specs(
+    campaign: Campaign, plan: dict, indices: Iterable[int], reference: dict | None
+) -> list[RunSpec]:
+    """The inputs of the given runs (pure function of the campaign, the plan and the reference run)."""
+    windows = _windows(campaign, reference or {})
+    robot = plan["robot"]
+    specs = []
+    for i in indices:
+        params = sample_parameters(campaign, i)
+        drops = sample_dropouts(campaign, i, windows)
+        pert = make_perturbation(params, drops, robot).to_dict()
+        specs.append(RunSpec(i, run_seed(campaign.seed, i), params, pert, campaign.max_strokes))
+    return specs
+
+
+def reference_spec(campaign: Campaign) -> RunSpec:
+    """The nominal reference run (index -1): nominal plant, seed ``run_seed(seed, 2**31)``."""
+    from sim.perturb import PlantPerturbation
+
+    return RunSpec(
+        -1, run_seed(campaign.seed, 2**31), {}, PlantPerturbation().to_dict(), campaign.max_strokes
+    )
+
+
+def run_campaign(
+    plan: dict,
+    scenario,
+    campaign: Campaign,
+    outdir: str | Path,
+    *,
+    runs: int | None = None,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    resume: bool = False,
+    run_fn: RunFn | None = None,
+    progress: bool = True,
+) -> CampaignResult:
+    """Run (or finish) a campaign and write ``campaign.json``, ``runs.jsonl``, ``summary.json/png``.
+
+    Args:
+        plan: a ``lunarsweep.plan/1`` mapping.
+        scenario: the :class:`planner.field.Scenario` the plan was made from.
+        campaign: what varies (:func:`sim.campaign_spec.load_campaign`).
+        outdir: output directory (created).
+        runs: number of runs (default ``campaign.runs``); run ``i`` is the same whatever ``runs`` is.
+        workers: local pool size / Ray task concurrency (default ``os.cpu_count()``).
+        ray_address: ``None`` for the local pool, ``"local"`` to start a local Ray instance,
+            otherwise the address of a Ray cluster (``ray.init(address=...)``; its nodes need
+            lunarsweep installed).
+        resume: finish the campaign already in ``outdir`` (run only the missing indices).
+        run_fn: the simulation function, ``run_fn(plan, scenario, *, seed, perturbation,
+            max_strokes) -> metrics``; default :func:`sim.runner.simulate_plan`. For the
+            local pool it must be picklable (a module-level function).
+        progress: draw a progress bar on stderr.
+
+    Raises:
+        CampaignError: ``outdir`` holds another campaign, or holds runs and ``resume`` is off.
+        MissingExtraError: ``ray_address`` given and ``ray`` is not installed.
+        KeyboardInterrupt: passed on after the finished runs were recorded.
+    """
+    runs = campaign.runs if runs is None else int(runs)
+    if runs < 1:
+        raise CampaignError([f"--runs: {runs} is not valid; expected an integer >= 1"])
+    workers = workers or os.cpu_count() or 1
+    if ray_address is not None:
+        _import_ray()  # fail before any work when the extra is missing
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    state_path, runs_path = out / "campaign.json", out / "runs.jsonl"
+    want = _state(campaign, plan)
+    existing: list[dict] = []
+    if resume and state_path.exists():
+        have = _check_state(state_path, want)
+        reference = have.get("reference")
+        existing = read_records(runs_path, repair=True)
+    elif resume and runs_path.exists() and runs_path.stat().st_size > 0:
+        raise CampaignError(
+            [
+                f"{state_path}: (file): missing, so the runs in {runs_path} cannot be checked "
+                "against this campaign; choose another -o"
+            ]
+        )
+    else:
+        if runs_path.exists() and runs_path.stat().st_size > 0 or state_path.exists():
+            raise CampaignError(
+                [
+                    f"{out}: (directory): already holds a campaign (campaign.json/runs.jsonl); "
+                    "pass --resume to finish it, or choose another -o"
+                ]
+            )
+        reference = None
+    have_idx = {r["index"] for r in existing}
+    todo = [i for i in range(runs) if i not in have_idx]
+
+    def mapper(specs: list[RunSpec]) -> Iterator[dict]:
+        if ray_address is not None:
+            return _ray_map(specs, plan, scenario, run_fn, workers, ray_address)
+        return _pool_map(specs, plan, scenario, run_fn, workers)
+
+    bar = None
+    t0 = time.monotonic()
+    new = 0
+    try:
+        if reference is None:
+            if progress:
+                sys.stderr.write("campaign: nominal reference run ...\n")
+            reference = next(iter(mapper([reference_spec(campaign)])))
+            _write_json(state_path, want | {"reference": reference})
+        if todo:
+            specs = run_specs(campaign, plan, todo, reference)
+            bar = ProgressBar(runs, runs - len(todo)) if progress else None
+            with _single_threaded_blas(), open(runs_path, "a", encoding="utf-8") as f:
+                for rec in mapper(specs):
+                    f.write(json.dumps(rec, allow_nan=False, default=_jsonable) + "\n")
+                    f.flush()
+                    existing.append(rec)
+                    new += 1
+                    if bar:
+                        bar.update(rec)
+    finally:
+        if bar:
+            bar.close()
+        if reference is not None:
+            recs = unique_records(existing, runs)
+            summary = summarize(recs, campaign, plan, runs, reference)
+            summary["timing"] = {
+                "wall_seconds": round(time.monotonic() - t0, 3),
+                "new_runs": new,
+                "workers": workers,
+                "backend": "pool" if ray_address is None else f"ray:{ray_address}",
+                "run_wall_seconds": _stats(
+                    [r.get("wall_seconds") for r in recs if r.get("wall_seconds") is not None]
+                ),
+            }
+            _write_json(out / "summary.json", summary)
+            plot_summary(summary, recs, out / "summary.png")
+    return CampaignResult(summary, recs, completed=not summary["missing"], new_runs=new)
+
+
+class _single_threaded_blas:
+    """Ask spawned workers for single-threaded BLAS/OpenMP (one run per core)."""
+
+    KEYS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+    def __enter__(self):
+        self.saved = {k: os.environ.get(k) for k in self.KEYS}
+        for k in self.KEYS:
+            os.environ.setdefault(k, "1")
+        return self
+
+    def __exit__(self, *exc):
+        for k, v in self.saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        return False
+
+
+# --------------------------------------------------------------------------- CLI entry point
+
+
+def load_plan(path: str | Path) -> dict:
+    """Read a ``plan.json`` (format ``lunarsweep.plan/1``).
+
+    Raises:
+        CampaignError: unreadable file, bad JSON, wrong format or missing blocks.
+    """
+    p = Path(path)
+    try:
+        plan = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise CampaignError([f"{p}: (file): cannot read: {exc.strerror or exc}"]) from exc
+    except json.JSONDecodeError as exc:
+        raise CampaignError([f"{p}:{exc.lineno}: (document): not valid JSON: {exc.msg}"]) from exc
+    if not isinstance(plan, dict):
+        raise CampaignError([f"{p}: (document): expected a lunarsweep.plan/1 mapping"])
+    if plan.get("format") != "lunarsweep.plan/1":
+        raise CampaignError(
+            [f"{p}: format: {plan.get('format')!r} is not supported; expected 'lunarsweep.plan/1'"]
+        )
+    problems = [
+        f"{p}: {k}: missing; a plan needs it"
+        for k in ("robot", "mission", "strokes", "scenario")
+        if k not in plan
+    ]
+    if not problems and "force_limit" not in plan["mission"]:
+        problems.append(f"{p}: mission.force_limit: missing; a plan needs it")
+    if problems:
+        raise CampaignError(problems)
+    return plan
+
+
+def load_plan_scenario(plan_path: str | Path, plan: dict, scenario_path: str | Path | None = None):
+    """The scenario of a plan: ``scenario_path`` or ``scenario.yaml`` beside the plan, checked by digest.
+
+    Raises:
+        InputError: no scenario file, a scenario that fails validation, or one whose sha256
+            differs from the plan's ``scenario.sha256``.
+    """
+    from planner.scenario import load_scenario
+
+    sp = Path(scenario_path) if scenario_path else Path(plan_path).parent / "scenario.yaml"
+    if not sp.exists():
+        raise CampaignError(
+            [f"{sp}: (file): no such scenario file; pass the scenario the plan was made from with --scenario"]
+        )
+    scenario = load_scenario(sp)
+    want = (plan.get("scenario") or {}).get("sha256")
+    if want and scenario.sha256 and want != scenario.sha256:
+        raise CampaignError(
+            [
+                f"{sp}: sha256: {scenario.sha256[:12]}... differs from {plan_path} "
+                f"scenario.sha256 {want[:12]}...; pass the scenario the plan was made from"
+            ]
+        )
+    return scenario
+
+
+def campaign_command(
+    plan_path: str,
+    outdir: str,
+    *,
+    runs: int | None = None,
+    campaign_file: str | None = None,
+    seed: int | None = None,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    resume: bool = False,
+    scenario_path: str | None = None,
+    max_strokes: int | None = None,
+    run_fn: RunFn | None = None,
+) -> int:
+    """``lunarsweep campaign``: run a Monte Carlo campaign of a plan; print a one-line result.
+
+    Returns:
+        0 when every run is recorded without error, 1 when the campaign was interrupted
+        or a run raised (its error is in ``runs.jsonl``), 2 on bad input (one line per
+        problem on stderr, naming the file and key).
+    """
+    try:
+        plan = load_plan(plan_path)
+        campaign = load_campaign(campaign_file) if campaign_file else default_campaign()
+        changes: dict = {}
+        if seed is not None:
+            if seed < 0:
+                raise CampaignError([f"--seed: {seed} is not valid; expected an integer >= 0"])
+            changes["seed"] = int(seed)
+        if max_strokes is not None:
+            if max_strokes < 1:
+                raise CampaignError([f"--max-strokes: {max_strokes} is not valid; expected an integer >= 1"])
+            changes["max_strokes"] = int(max_strokes)
+        if runs is not None and runs < 1:
+            raise CampaignError([f"--runs: {runs} is not valid; expected an integer >= 1"])
+        if workers is not None and workers < 1:
+            raise CampaignError([f"--workers: {workers} is not valid; expected an integer >= 1"])
+        campaign = campaign.replace(**changes) if changes else campaign
+        if ray_address is not None:
+            _import_ray()  # before any loading: a missing extra says so at once
+        scenario = load_plan_scenario(plan_path, plan, scenario_path)
+        result = run_campaign(
+            plan,
+            scenario,
+            campaign,
+            outdir,
+            runs=runs,
+            workers=workers,
+            ray_address=ray_address,
+            resume=resume,
+            run_fn=run_fn,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"campaign: interrupted; finished runs are in {Path(outdir) / 'runs.jsonl'}; "
+            "rerun with --resume to finish",
+            file=sys.stderr,
+        )
+        return 1
+    except (InputError, MissingExtraError) as exc:
+        print(str(exc), file=sys.stderr)
+        return 2
+    s = result.summary
+    succ = s["success"]
+    rate = 100.0 * succ["rate"] if succ["rate"] is not None else float("nan")
+    rms = s["metrics"]["rms_force_error"]
+    marg = s["metrics"]["min_stability_margin"]
+    parts = [
+        f"campaign: {s['recorded']}/{s['runs']} runs, success {succ['count']}/{s['recorded']} ({rate:.1f} %)"
+    ]
+    if rms.get("n"):
+        parts.append(f"RMS force error p50 {rms['p50']:.3f} N p95 {rms['p95']:.3f} N")
+    if marg.get("n"):
+        parts.append(f"min stability margin p5 {marg['p5']:.3f} m")
+    if s["errors"]:
+        parts.append(f"{s['errors']} run(s) raised (see runs.jsonl)")
+    print(", ".join(parts) + f" -> {Path(outdir) / 'summary.json'}")
+    return 0 if result.completed and not s["errors"] else 1
