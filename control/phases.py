@@ -14,8 +14,9 @@ Monitors, on every tick:
 
 * **force limit**: one fresh reading above ``mission.force_limit`` → RETRACT
   (from every phase but RETRACT/ABORTED/DONE);
-* **stale force**: no fresh reading (value ``None``/NaN, or its timestamp not
-  advancing) for more than ``stale_after`` while pressing or approaching →
+* **stale force**: no fresh reading (value ``None``/NaN, its timestamp not
+  advancing, or older than ``stale_timeout``) for more than ``stale_after``
+  (controller clock, so a constant sensor latency is fine) while pressing or approaching →
   HOLD (zero velocity); ``resume_samples`` fresh readings in a row bring the
   machine back to where it was; stale for more than ``stale_timeout`` →
   RETRACT. LIFTOFF and RETRACT move away from the face and ignore staleness;
@@ -132,34 +133,43 @@ class PhaseConfig:
 
 
 class ForceMonitor:
-    """Freshness of the force readings: a reading is fresh when its value is a finite number and
-    its timestamp is finite and later than the previous fresh one."""
+    """Freshness of the force readings.
 
-    def __init__(self) -> None:
+    A reading is fresh when its value is a finite number and its timestamp is
+    finite, later than the previous fresh one and not older than ``max_latency``.
+    The age used for HOLD is counted on the controller's clock from the tick the
+    last fresh reading arrived, so a constant sensor latency does not look stale.
+    """
+
+    def __init__(self, max_latency: float = math.inf) -> None:
+        self.max_latency = max_latency  # [s]
         self.value: float | None = None  # [N] latest fresh reading
         self.time: float | None = None  # [s] its timestamp
+        self.arrived: float | None = None  # [s] controller time it arrived
         self.fresh = False  # whether this tick's reading was fresh
         self.fresh_run = 0  # fresh readings in a row
 
-    def observe(self, force: float | None, force_time: float | None) -> bool:
+    def observe(self, t: float, force: float | None, force_time: float | None) -> bool:
+        """Take this tick's reading at controller time ``t`` [s]; returns whether it is fresh."""
         ok = (
             force is not None
             and force_time is not None
             and math.isfinite(force)
             and math.isfinite(force_time)
             and (self.time is None or force_time > self.time)
+            and t - force_time <= self.max_latency
         )
         self.fresh = bool(ok)
         if ok:
-            self.value, self.time = float(force), float(force_time)
+            self.value, self.time, self.arrived = float(force), float(force_time), float(t)
             self.fresh_run += 1
         else:
             self.fresh_run = 0
         return self.fresh
 
     def age(self, t: float, since: float) -> float:
-        """Time since the newest fresh reading [s] (since ``since`` when there was none)."""
-        return t - (self.time if self.time is not None else since)
+        """Controller time since the newest fresh reading arrived [s] (since ``since`` if none did)."""
+        return t - (self.arrived if self.arrived is not None else since)
 
 
 class ContactPhaseMachine:
@@ -188,7 +198,7 @@ class ContactPhaseMachine:
             )
         self.force_desired, self.force_limit = force_desired, force_limit
         self.config = config or PhaseConfig()
-        self.monitor = ForceMonitor()
+        self.monitor = ForceMonitor(max_latency=self.config.stale_timeout)
         self.phase = Phase.APPROACH
         self.entered: float | None = t0  # [s] time the current phase began (None until the first update)
         self.t0: float | None = t0
@@ -240,7 +250,7 @@ class ContactPhaseMachine:
             self.t0 = float(t)
         if self.entered is None:
             self.entered = float(t)
-        fresh = mon.observe(force, force_time)
+        fresh = mon.observe(t, force, force_time)
         f = mon.value
         p = self.phase
         if p in TERMINAL:

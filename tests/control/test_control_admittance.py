@@ -161,3 +161,14 @@ def test_velocity_clamp_and_input_checks():
         adm.update(np.nan, 100.0)
     with pytest.raises(ControlError):
         NormalAdmittance(MissionParams(), method="tustin")
+
+
+def test_mis_scheduled_stiffness_behaves_as_analysed():
+    """Plant 1.5x stiffer than scheduled (a sim perturbation): ω_n√r, η/√r, as the poles say."""
+    r, dt = 1.5, 0.002
+    adm = NormalAdmittance(MissionParams(), v_max=1.0)
+    t, e = step_response(adm, k=r * 400.0, k_scheduled=400.0, f0=1.0, fd=2.0, duration=3.0)
+    fit = fit_second_order(t, e)
+    omega, eta = equivalent_continuous(closed_loop_poles(4.0, 1.0, dt, stiffness_ratio=r), dt)
+    assert (fit.omega, fit.eta) == pytest.approx((omega, eta), rel=0.01)
+    assert (omega, eta) == pytest.approx((4.0 * math.sqrt(r), 1.0 / math.sqrt(r)), rel=0.02)

@@ -199,3 +199,19 @@ def test_start_time_defaults_to_the_first_step():
     assert ctrl.phase == Phase.APPROACH  # 4 ms without readings is not stale yet
     ctrl.step(t0 + 0.02, None, None, 800.0)
     assert ctrl.phase == Phase.HOLD
+
+
+def test_constant_sensor_latency_is_not_stale():
+    def late(t, reading):  # every reading stamped 30 ms before it arrives (longer than stale_after)
+        return reading[0], reading[1] - 0.03
+
+    rig, ctrl, log = _run(force_script=late)
+    assert _path(ctrl) == NOMINAL
+
+
+def test_readings_older_than_the_stale_timeout_are_stale():
+    def ancient(t, reading):
+        return reading[0], reading[1] - 1.0 if t >= 5.0 else reading[1]
+
+    rig, ctrl, log = _run(force_script=ancient)
+    assert _path(ctrl)[2:4] == ["SWEEP>HOLD", "HOLD>RETRACT"]
