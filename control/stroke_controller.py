@@ -103,8 +103,11 @@ class StrokeController:
         """Report the task velocity the whole-body QP achieved for the last command.
 
         Args:
-            v_task: ``[v_n, v_t, v_l]`` [m/s] or just ``v_n``. While the admittance
-                runs its state is set to the achieved ``v_n`` (anti-windup).
+            v_task: ``[v_n, v_t, v_l]`` [m/s] or just ``v_n``: the QP solution mapped
+                to the task frame (``J q̇*``), not a measured (noisy) velocity. While
+                the admittance runs its state is set to the achieved ``v_n``
+                (anti-windup); in every phase it is the normal travel that ends
+                LIFTOFF and RETRACT.
         """
         v = np.atleast_1d(np.asarray(v_task, dtype=float))
         if v.size not in (1, 3) or not np.all(np.isfinite(v)):
@@ -184,13 +187,18 @@ class StrokeController:
         r"""Normal speed the admittance starts from at contact [m/s].
 
         Bumpless (the approach speed) when the force loop can absorb it, else
-        slower: from error ``e₀ = F_d − F`` and ``ė₀ = −k_eq v₀`` the critically
-        damped response does not overshoot iff ``k_eq v₀ <= ω_n e₀``.
+        slower. From ``e₀ = F_d − F > 0`` and ``ė₀ = −k_eq v₀`` the error of an
+        (over/critically) damped loop ``ë + 2ηω ė + ω² e = 0`` never crosses
+        zero iff the slow mode's amplitude is ``>= 0``, i.e. ``k_eq v₀ <= p_f e₀``
+        with the fast pole ``p_f = ω (η + √(η² − 1))`` (``ω`` at ``η = 1``). An
+        underdamped loop overshoots anyway; it gets the ``η = 1`` bound.
         """
         e0 = max(self.stroke.force - (self.machine.monitor.value or 0.0), 0.0)
         if k_eq is None or not (math.isfinite(k_eq) and k_eq > 0):
             raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
-        return min(self.config.approach_speed, self.mission.natural_frequency * e0 / k_eq)
+        eta = self.mission.damping_ratio
+        p_fast = self.mission.natural_frequency * (max(eta, 1.0) + math.sqrt(max(eta * eta - 1.0, 0.0)))
+        return min(self.config.approach_speed, p_fast * e0 / k_eq)
 
     def _on_leave(self, t: float, phase: Phase) -> None:
         if phase == Phase.SWEEP:

@@ -57,7 +57,7 @@ def test_nominal_stroke(k):
     assert np.all(cmd[ph == Phase.APPROACH, 0] == ctrl.config.approach_speed)
     sweep = ph == Phase.SWEEP
     assert np.sqrt(np.mean((f[sweep] - 2.0) ** 2)) < 0.05  # [N] RMS while sweeping
-    assert np.max(f) < 2.0 + 0.2  # no overshoot worth the name on first contact
+    assert np.max(f) < 2.0 + 0.05  # no overshoot at first contact, even at 2000 N/m
     assert log["tip"][-1][2] == pytest.approx(1.3, abs=0.01)  # reached the end of the stroke
     assert f[-1] == 0.0 and np.all(cmd[ph == Phase.LIFTOFF, 0] < 0)
     assert len(ctrl.sweep_segments) == 1 and ctrl.sweep_segments[0]["s_end"] == pytest.approx(0.3, abs=0.01)
