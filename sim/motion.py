@@ -103,18 +103,31 @@ class SagModel:
 
 
 def task_to_joint_rates(
-    jac: np.ndarray, v_world: np.ndarray, rates: np.ndarray, damping: float = 1e-4
+    jac: np.ndarray, v_world: np.ndarray, rates: np.ndarray, damping: float = 1e-6
 ) -> tuple[np.ndarray, float]:
     """Joint rates realising the pad velocity ``v_world`` [m/s], scaled into ``|q̇_i| <= rates_i``.
+
+    Uses the inverse of ``jac`` (damped near singular configurations).
 
     Returns:
         ``(q̇, scale)`` with ``scale <= 1`` the uniform scaling applied.
     """
-    jt = jac.T
-    qd = jt @ np.linalg.solve(jac @ jt + damping * np.eye(3), v_world)
-    ratio = float(np.max(np.abs(qd) / rates))
+    qd = _solve3(jac, v_world, damping)
+    ratio = max(abs(qd[0]) / rates[0], abs(qd[1]) / rates[1], abs(qd[2]) / rates[2])
     scale = 1.0 if ratio <= 1.0 else 1.0 / ratio
     return qd * scale, scale
+
+
+def inverse_jacobian(jac: np.ndarray, damping: float = 1e-6) -> np.ndarray:
+    """``J⁻¹`` (3, 3), or the damped pseudo-inverse ``Jᵀ (J Jᵀ + λ I)⁻¹`` near a singularity."""
+    det = float(np.linalg.det(jac))
+    if abs(det) > 1e-6:
+        return np.linalg.inv(jac)
+    return jac.T @ np.linalg.inv(jac @ jac.T + damping * np.eye(3))
+
+
+def _solve3(jac: np.ndarray, v: np.ndarray, damping: float) -> np.ndarray:
+    return inverse_jacobian(jac, damping) @ v
 
 
 class JointMove:

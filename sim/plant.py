@@ -98,6 +98,8 @@ class PlantConfig:
         drive_kp: drive position gains (x, y [N/m], yaw [N·m/rad]).
         drive_kv: drive velocity gains.
         tilt_tipped: base tilt [rad] beyond which the rover counts as tipped over.
+        drive_accel: the drive's acceleration limits (linear [m/s²], yaw [rad/s²]): the commanded
+            ``(v, ω)`` is reached through a ramp, as motor torque and traction allow.
     """
 
     timestep: float = 0.002
@@ -111,9 +113,10 @@ class PlantConfig:
     servo_kp: tuple[float, float, float] = (2e5, 2e5, 2e5)
     servo_kv: tuple[float, float, float] = (4e3, 4e3, 4e3)
     servo_armature: tuple[float, float, float] = (5.0, 5.0, 5.0)
-    drive_kp: tuple[float, float, float] = (1e6, 1e6, 5e5)
-    drive_kv: tuple[float, float, float] = (2e4, 2e4, 1e4)
+    drive_kp: tuple[float, float, float] = (1e5, 1e5, 5e4)
+    drive_kv: tuple[float, float, float] = (5e3, 5e3, 2e3)
     tilt_tipped: float = 0.15
+    drive_accel: tuple[float, float] = (0.5, 1.0)
 
 
 def _f(x: float) -> str:
@@ -303,6 +306,7 @@ class Plant:
         self.wheel_geoms = np.array([m.geom(n).id for n in WHEELS])
         self.ground_geom = m.geom("ground").id
         self.sensor_adr = int(m.sensor_adr[m.sensor("wrist_force").id])
+        self._wrist_site = m.site("wrist").id
         self._ancestors = self._ancestor_chain(self.body["pitch_flex"])
         self._ext_mass = math.nan
         # panel geometry for the contact law (plain floats: this runs at every physics step)
@@ -330,7 +334,8 @@ class Plant:
         self._vel6 = np.zeros(6)
         # drive and servo references
         self.base_ref = np.array(base_pose, dtype=float)
-        self.base_cmd = np.zeros(2)  # (v, ω)
+        self.base_cmd = np.zeros(2)  # (v, ω) commanded
+        self._base_vel = [0.0, 0.0]  # (v, ω) the drive realises (acceleration-limited)
         lo, hi = self.robot.joint_lower, self.robot.joint_upper
         self.q_lo, self.q_hi = np.array(lo), np.array(hi)
         q0 = np.array([0.0, 0.0, lo[2]] if q0 is None else q0, dtype=float)
@@ -439,7 +444,13 @@ class Plant:
         self.qdot_ref = np.asarray(qdot_boom, dtype=float).copy()
 
     def _integrate_refs(self, dt: float) -> None:
-        v, w = float(self.base_cmd[0]), float(self.base_cmd[1])
+        acc_v, acc_w = self.config.drive_accel
+        bv = self._base_vel
+        dv = float(self.base_cmd[0]) - bv[0]
+        dw = float(self.base_cmd[1]) - bv[1]
+        bv[0] += max(-acc_v * dt, min(acc_v * dt, dv))
+        bv[1] += max(-acc_w * dt, min(acc_w * dt, dw))
+        v, w = bv[0], bv[1]
         br = self.base_ref
         psi = float(br[2])
         br[0] += dt * v * math.cos(psi)
@@ -460,7 +471,7 @@ class Plant:
     def _apply_controls(self) -> None:
         c = self.data.ctrl
         psi = self.base_ref[2]
-        v, w = self.base_cmd
+        v, w = self._base_vel
         c[0:3] = self.base_ref
         c[3:6] = (v * math.cos(psi), v * math.sin(psi), w)
         c[6:9] = self.q_ref
@@ -628,7 +639,19 @@ class Plant:
 
     def sensor_normal_force(self) -> float:
         """Compressive force along the pad axis read by the wrist sensor (no noise) [N]."""
-        return float(self.wrist_force_world() @ (-self.pad_normal()))
+        a = self.sensor_adr
+        f = self.data.sensordata
+        fx, fy, fz = float(f[a]), float(f[a + 1]), float(f[a + 2])
+        r = self.data.site_xmat[self._wrist_site]
+        k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
+        if k >= 0:
+            nx, ny, nz = self._panel_data[k][3:6]
+        else:  # pad axis = boom axis reversed
+            nx, ny, nz = -float(r[0]), -float(r[3]), -float(r[6])
+        wx = float(r[0]) * fx + float(r[1]) * fy + float(r[2]) * fz
+        wy = float(r[3]) * fx + float(r[4]) * fy + float(r[5]) * fz
+        wz = float(r[6]) * fx + float(r[7]) * fy + float(r[8]) * fz
+        return -(wx * nx + wy * ny + wz * nz)
 
     def wheel_loads(self) -> np.ndarray:
         """Normal contact force on each wheel (fl, fr, rl, rr) [N]."""

@@ -46,13 +46,15 @@ from control.stroke_controller import StrokeController
 from planner import timing
 from planner.coverage import coverage_areas
 from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
-from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, task_to_joint_rates
+from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, inverse_jacobian
 from sim.perturb import PlantPerturbation
 from sim.plant import Plant, PlantConfig
 from sim.sensors import Readings, SensorSuite
+from wbc.controller import SensedState, WholeBodyController
 from wbc.deflection import deflected_margin_force
 from wbc.kinematics import forward, inverse
 from wbc.params import RobotParams
+from wbc.tasks import BaseHoldTask, Task, TickContext, TipVelocityTask
 
 #: phase names; the log's ``phase`` array holds indices into this tuple
 PHASES = (
@@ -114,6 +116,7 @@ class MissionRunner:
         progress: Callable[[str], None] | None = None,
         max_strokes: int | None = None,
         config: PlantConfig | None = None,
+        controller: str = "wbc",
     ) -> None:
         self.plan = plan
         self.scenario = scenario
@@ -168,6 +171,15 @@ class MissionRunner:
         self.executed_drives: list[dict] = []
         self.planned_time = 0.0
         self.sweep_segments: list[dict] = []
+        #: "wbc" (the whole-body QP every tick) or "resolved_rate" (inverse Jacobian, no stability rows)
+        self.controller = controller
+        if controller not in ("wbc", "resolved_rate"):
+            raise InputError(f"controller must be 'wbc' or 'resolved_rate', got {controller!r}")
+        self.wbc = WholeBodyController(self.robot, self.gravity, dt=self.dt) if controller == "wbc" else None
+        self.wbc_failures = 0
+        # while the pad works the base holds still: the boom alone realises the tip task (the
+        # default posture task would trade base motion for boom posture in the task's null space)
+        self._secondary = [BaseHoldTask(weight=1.0)]
         # the planner's time model (planner.timing) sets the approach and lift-off speeds
         self.phase_config = PhaseConfig(
             approach_speed=timing.APPROACH_SPEED,
@@ -195,10 +207,10 @@ class MissionRunner:
                 e = f_true - self.cur.fd
                 self.sweep_sq += e * e
                 self.sweep_n += 1
-            if p.contact_panel >= 0 and f_true > 0.5 * self.cur.fd:
+            if p.contact_panel >= 0 and f_true > 0.5 * self.cur.fd and self.tick % 5 == 0:
                 self._mark_coverage(p)
         log_now = self.tick % LOG_EVERY == 0
-        if log_now or self.tick % 5 == 0:
+        if log_now:
             wl = p.wheel_loads()
             self.min_wheel = min(self.min_wheel, float(wl.min()))
         tilt = p.base_tilt()
@@ -226,7 +238,8 @@ class MissionRunner:
     def _mark_coverage(self, p: Plant) -> None:
         k = p.contact_panel
         panel = self.scenario.panels[k]
-        s = panel.to_face(p.pad_position())
+        d = p.data.xpos[p.body["pad"]] - panel.center
+        s = np.array([float(d @ panel.u), float(d @ panel.v)])
         if (
             self._last_mark is not None
             and self._last_mark[0] == k
@@ -268,7 +281,16 @@ class MissionRunner:
                 for _ in range(int(0.5 / self.dt)):
                     self._step(phase, 0.0, 0.0, np.zeros(3))
                 return False
-            self._step(phase, 0.0, 0.0, rate)
+            if self.wbc is not None:
+                res = self._wbc_step(BoomRateTask(rate), force_world=np.zeros(3))
+                if not res.ok:
+                    self._event("wbc_refused", f"{phase}: {res.reason}")
+                    for _ in range(int(0.5 / self.dt)):
+                        self._step(phase, 0.0, 0.0, np.zeros(3))
+                    return False
+                self._step(phase, float(res.qdot[0]), float(res.qdot[1]), res.qdot[2:5])
+            else:
+                self._step(phase, 0.0, 0.0, rate)
         # servo error correction: close the remaining gap on the encoders
         for _ in range(int(0.2 / self.dt)):
             e = np.asarray(q_target) - self.readings.q
@@ -342,6 +364,7 @@ class MissionRunner:
             return
         ctrl = StrokeController(stroke, self.mission, self.phase_config, t0=self.t)
         ctx = _StrokeCtx(frame)
+        ctx.task = TipVelocityTask(frame.n, frame.t)
         n_ev = 0
         while not ctrl.finished:
             r = self.readings
@@ -361,16 +384,42 @@ class MissionRunner:
             name = PHASE_OF[cmd.phase]
             if ctrl.finished:
                 break
+            v_task = cmd.vector
+            if self.wbc is not None:
+                ctx.task.set_velocity(v_task)
+                f_world = (f if f is not None and f > 0.0 else 0.0) * ctx.frame.n
+                res = self._wbc_step(ctx.task, f_world)
+                if not res.ok:
+                    self.wbc_failures += 1
+                    ctrl.abort(self.t, f"whole-body controller: {res.reason}")
+                if res.top_residual > 1e-6:
+                    ctrl.take_achieved(res.achieved_task_velocity)
+                qd = res.qdot
+                self._step(
+                    name,
+                    float(qd[0]),
+                    float(qd[1]),
+                    qd[2:5],
+                    fd=fd if name in ("settle", "sweep", "hold") else math.nan,
+                    vn=float(res.achieved_task_velocity[0]),
+                )
+                continue
             if name in ("settle", "sweep") and f is not None:
                 reason = self._stability_guard(ctx, f)
                 if reason:
                     ctrl.abort(self.t, reason)
                     continue
-            v_task = cmd.vector
             scale = self._command_task(name, ctx, v_task, f if f is not None else 0.0, fd)
-            ctrl.take_achieved(v_task * scale)
+            if scale < 1.0:  # anti-windup (an unclipped command was achieved as sent)
+                ctrl.take_achieved(v_task * scale)
         self.sweep_segments.extend(ctrl.sweep_segments)
         self.executed_strokes.append(entry)
+
+    def _wbc_step(self, task: Task, force_world: np.ndarray):
+        """One whole-body QP from the sensed values (odometry, encoders, measured force)."""
+        r = self.readings
+        sensed = SensedState(tuple(r.base), tuple(r.q), tuple(force_world))
+        return self.wbc.step(sensed, task, self._secondary)
 
     def _stability_guard(self, ctx, force: float) -> str | None:
         """Deflected-boom stability margin with the measured force, at 50 Hz (fallback until the WBC)."""
@@ -399,14 +448,20 @@ class MissionRunner:
                 ctx.frame.n,
                 self.robot.pad_stiffness,
             )
+            ctx.jac_inv = inverse_jacobian(ctx.jac)
             ctx.jac_tick = self.tick
         return ctx.jac, ctx.k_eq
 
     def _command_task(self, phase: str, ctx, v_task: np.ndarray, force: float, fd: float) -> float:
         """Map ``[v_n, v_t, v_l]`` to joint rates and step; returns the uniform scale achieved."""
-        J, _ = self._jac(ctx, force)
-        v_world = ctx.frame.to_world(v_task)
-        qd, scale = task_to_joint_rates(J, v_world, self.rates)
+        self._jac(ctx, force)
+        fr = ctx.frame
+        v_world = -v_task[0] * fr.n + v_task[1] * fr.t + v_task[2] * fr.l
+        qd = ctx.jac_inv @ v_world
+        rt = self.rates
+        ratio = max(abs(qd[0]) / rt[0], abs(qd[1]) / rt[1], abs(qd[2]) / rt[2])
+        scale = 1.0 if ratio <= 1.0 else 1.0 / ratio
+        qd = qd * scale
         self._step(
             phase,
             0.0,
@@ -513,6 +568,9 @@ class MissionRunner:
             "perturbation": self.pert.to_dict(),
             "events": self.events,
             "mujoco_warnings": self.plant.warnings(),
+            "pad_intrusions": self.plant.intrusions,
+            "controller": self.controller,
+            "wbc_failures": self.wbc_failures,
         }
         return out
 
@@ -534,12 +592,27 @@ class MissionRunner:
         return out
 
 
+class BoomRateTask(Task):
+    """Top task of a joint move: the boom servo rates ``[yaw, pitch, ext]`` of a trapezoid profile."""
+
+    name = "boom rates"
+    _A = np.array([[0, 0, 1.0, 0, 0], [0, 0, 0, 1.0, 0], [0, 0, 0, 0, 1.0]])
+
+    def __init__(self, rates) -> None:
+        self.rates = np.asarray(rates, dtype=float)
+
+    def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
+        return self._A, self.rates
+
+
 class _StrokeCtx:
     """Mutable per-stroke state of the joint mapping."""
 
     def __init__(self, frame) -> None:
         self.frame = frame
+        self.task = None
         self.jac = None
+        self.jac_inv = None
         self.k_eq = 1.0
         self.jac_tick = -(10**9)
         self.guard_tick = -(10**9)
@@ -561,6 +634,7 @@ def simulate_plan(
     outdir: str | None = None,
     progress: Callable[[str], None] | None = None,
     max_strokes: int | None = None,
+    controller: str = "wbc",
 ) -> dict:
     """Run a plan end to end on the physics plant.
 
@@ -578,6 +652,9 @@ def simulate_plan(
         progress: called with one-line progress messages (e.g. a print to stderr).
         max_strokes: run at most this many strokes (later stances, the drives to
             them and the return drive are skipped); ``None`` = the whole plan.
+        controller: ``"wbc"`` (default: the whole-body QP of :mod:`wbc.controller` maps the
+            task velocities every tick, stability rows included) or ``"resolved_rate"`` (the
+            inverse boom Jacobian with a 50 Hz stability check: a baseline, faster).
 
     Returns:
         The metrics mapping (``format: lunarsweep.metrics/1``, see :mod:`sim.metrics`).
@@ -592,7 +669,13 @@ def simulate_plan(
     plan = dict(plan)
     plan.setdefault("_sha256", plan_sha256({k: v for k, v in plan.items() if k != "_sha256"}))
     runner = MissionRunner(
-        plan, scenario, seed=seed, perturbation=perturbation, progress=progress, max_strokes=max_strokes
+        plan,
+        scenario,
+        seed=seed,
+        perturbation=perturbation,
+        progress=progress,
+        max_strokes=max_strokes,
+        controller=controller,
     )
     try:
         runner.run()
