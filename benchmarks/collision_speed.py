@@ -41,7 +41,8 @@ if __name__ == "__main__":
     ok = chk.free(poses)
     dt = time.perf_counter() - t
     print(
-        f"free(): {len(poses)} poses in {dt:.3f} s ({dt / len(poses) * 1e6:.2f} us/pose), {ok.mean():.2f} free"
+        f"free(): {len(poses)} poses in {dt:.3f} s ({dt / len(poses) * 1e6:.2f} us/pose), "
+        f"{ok.mean():.2f} free"
     )
     t = time.perf_counter()
     for p in poses[:10_000]:

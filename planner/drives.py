@@ -253,12 +253,13 @@ def plan_drive(
     # 1. direct Reeds-Shepp curve
     path, _ = rs.sample(p0, p1, step)
     if checker.free(path).all():
-        _check_spacing(path)
-        return DrivePath(
-            path=path, length=polyline_length(path), method="direct", waypoints=np.vstack([p0, p1])
-        )
-    # 2. search
-    waypoints = _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit)
+        return _finish(path, np.vstack([p0, p1]), "direct")
+    # 2. follow a guide path on the clearance grid, repairing blocked pieces with RRT-Connect
+    ctx = _SearchContext(rs, checker, r, bounds, seed, max_iterations, resolution, time_limit)
+    waypoints = _guided(ctx, p0, p1, step)
+    if waypoints is None:
+        # 3. no guide: RRT-Connect over the whole site (raises DriveError when it fails)
+        waypoints = ctx.rrt(p0, p1, bounds, leg=0)
     waypoints = _shortcut(rs, waypoints, checker, step)
     path = _chain(rs, waypoints, step)
     path[0], path[-1] = p0, p1
@@ -270,18 +271,130 @@ def plan_drive(
             f"{path[i].tolist()} with {', '.join(checker.colliding(path[i]))}; retry with a finer "
             f"resolution (now {resolution} m)"
         )
+    return _finish(path, waypoints, "search")
+
+
+def _finish(path: np.ndarray, waypoints: np.ndarray, method: str) -> DrivePath:
+    """Unwrap the interior headings (continuous from the first entry), check the spacing, measure."""
+    if len(path) > 2:
+        yaw = path[0, 2] + np.concatenate([[0.0], np.cumsum(wrap(np.diff(path[:-1, 2])))])
+        path[:-1, 2] = yaw
     _check_spacing(path)
-    return DrivePath(path=path, length=polyline_length(path), method="search", waypoints=waypoints)
+    return DrivePath(path=path, length=polyline_length(path), method=method, waypoints=waypoints)
 
 
-def _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit) -> np.ndarray:
-    """RRT-Connect in the Reeds-Shepp space, seeded, then OMPL reduceVertices (fixed steps)."""
+@dataclass
+class _SearchContext:
+    rs: _RSSpace
+    checker: FootprintChecker
+    radius: float
+    bounds: tuple
+    seed: int
+    max_iterations: int
+    resolution: float
+    time_limit: float
+
+    def rrt(self, p0, p1, bounds, leg: int) -> np.ndarray:
+        return _search(
+            self.rs,
+            p0,
+            p1,
+            self.checker,
+            self.radius,
+            leg_seed(self.seed, leg),
+            self.max_iterations,
+            self.resolution,
+            self.time_limit,
+            bounds,
+        )
+
+
+def _guide_waypoints(poly: np.ndarray, p0: np.ndarray, p1: np.ndarray, spacing: float, reverse: bool):
+    """Poses every ``spacing`` [m] along a smoothed guide polyline, headed along it (or against it)."""
+    pts = poly.copy()
+    if len(pts) > 4:  # moving average of the grid staircase, endpoints kept
+        k = 2
+        sm = pts.copy()
+        for i in range(1, len(pts) - 1):
+            lo, hi = max(0, i - k), min(len(pts), i + k + 1)
+            sm[i] = pts[lo:hi].mean(axis=0)
+        pts = sm
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    total = s[-1]
+    m = max(1, round(total / spacing))
+    si = np.linspace(0.0, total, m + 1)
+    xy = np.stack([np.interp(si, s, pts[:, 0]), np.interp(si, s, pts[:, 1])], axis=1)
+    if len(xy) < 3:
+        return np.vstack([p0, p1])
+    d = xy[2:] - xy[:-2]
+    yaw = np.arctan2(d[:, 1], d[:, 0]) + (math.pi if reverse else 0.0)
+    mid = np.column_stack([xy[1:-1], wrap(yaw)])
+    return np.vstack([p0, mid, p1])
+
+
+def _guided(ctx: _SearchContext, p0: np.ndarray, p1: np.ndarray, step: float) -> np.ndarray | None:
+    """Waypoints along the clearance-grid guide path joined by free Reeds-Shepp curves, or None."""
+    from planner.geodesic import geodesic_grid
+
+    rs, checker = ctx.rs, ctx.checker
+    poly = geodesic_grid(checker).path(p0, p1)
+    if poly is None:
+        return None
+    best = None
+    for reverse in (False, True):
+        wp = _guide_waypoints(poly, p0, p1, spacing=max(1.5, 2.0 * ctx.radius), reverse=reverse)
+        ok = [bool(checker.free(rs.sample(wp[i], wp[i + 1], step)[0]).all()) for i in range(len(wp) - 1)]
+        key = (ok.count(False), _chain_length(rs, wp))
+        if best is None or key < best[0]:
+            best = (key, wp, ok)
+    _, wp, ok = best
+    if all(ok):
+        return wp
+    # repair each blocked piece (merged runs of blocked curves) with a local RRT-Connect
+    out = [wp[0]]
+    i, n = 0, len(wp)
+    (xmin, xmax), (ymin, ymax) = ctx.bounds
+    while i < n - 1:
+        if ok[i]:
+            out.append(wp[i + 1])
+            i += 1
+            continue
+        j = i
+        while j < n - 1 and not ok[j]:
+            j += 1
+        a, b = wp[i], wp[j]
+        # both ends must be free poses; guide waypoints need not be
+        while not checker.free(a[None])[0] and i > 0:
+            i -= 1
+            a = wp[i]
+            del out[-1]
+        while not checker.free(b[None])[0] and j < n - 1:
+            j += 1
+            b = wp[j]
+        pad = 6.0  # [m]
+        box = (
+            (max(xmin, min(a[0], b[0]) - pad), min(xmax, max(a[0], b[0]) + pad)),
+            (max(ymin, min(a[1], b[1]) - pad), min(ymax, max(a[1], b[1]) + pad)),
+        )
+        try:
+            piece = ctx.rrt(a, b, box, leg=i + 1)
+        except DriveError:
+            piece = ctx.rrt(a, b, ctx.bounds, leg=i + 1)
+        out += list(piece[1:])
+        i = j
+    return np.array(out)
+
+
+def _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit, bounds) -> np.ndarray:
+    """Seeded RRT-Connect in the Reeds-Shepp space over ``bounds``, then OMPL reduceVertices (fixed steps)."""
     import ompl.geometric as og
     import ompl.util as ou
 
-    ob = rs.ob
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(seed) if int(seed) > 0 else 1)
+    rs = _RSSpace(rs.radius, bounds)
+    ob = rs.ob
     space = rs.space
     si = ob.SpaceInformation(space)
     free_one = checker.free_one
@@ -338,11 +451,16 @@ def _shortcut(
 ) -> np.ndarray:
     """Deterministic shortcutting of a free chain of Reeds-Shepp curves.
 
-    Each pass places waypoints every ``spacing`` [m] along the current chain,
-    then walks it greedily: from the current waypoint, jump to the farthest
-    later one that a single free Reeds-Shepp curve reaches. Stops when a pass
-    no longer shortens the chain.
+    Each pass places waypoints every ``spacing`` [m] along the current chain
+    and walks it: from the current waypoint, jump to the goal if a single
+    free Reeds-Shepp curve reaches it, else to the farthest waypoint found by
+    an exponential then binary search over free single curves. Stops when a
+    pass no longer shortens the chain.
     """
+
+    def free(i: int, j: int) -> bool:
+        return bool(checker.free(rs.sample(dense[i], dense[j], step)[0]).all())
+
     best = waypoints
     best_len = _chain_length(rs, best)
     for _ in range(passes):
@@ -350,12 +468,20 @@ def _shortcut(
         out = [dense[0]]
         i, n = 0, len(dense)
         while i < n - 1:
-            j = n - 1
-            while j > i + 1:
-                seg, _ = rs.sample(dense[i], dense[j], step)
-                if checker.free(seg).all():
-                    break
-                j -= 1
+            if free(i, n - 1):
+                j = n - 1
+            else:
+                good, span = i + 1, 2
+                while i + span < n - 1 and free(i, i + span):
+                    good, span = i + span, 2 * span
+                bad = min(i + span, n - 1)
+                while bad - good > 1:
+                    mid = (good + bad) // 2
+                    if free(i, mid):
+                        good = mid
+                    else:
+                        bad = mid
+                j = good
             out.append(dense[j])
             i = j
         cand = np.array(out)

@@ -35,13 +35,18 @@ _EPS = 1e-9  # [m] smallest gain that counts as an improvement
 
 
 class _RSCost:
-    """Cached Reeds-Shepp distances between node ``0`` (start) and nodes ``1..N`` (stances)."""
+    """Cached Reeds-Shepp distances between node ``0`` (start) and nodes ``1..N`` (stances).
 
-    def __init__(self, nodes: np.ndarray, turning_radius: float) -> None:
+    With a ``detour`` matrix (N+1, N+1) [m] the cost of a pair is its
+    Reeds-Shepp distance plus the detour.
+    """
+
+    def __init__(self, nodes: np.ndarray, turning_radius: float, detour: np.ndarray | None = None) -> None:
         import ompl.base as ob
 
         self.space = ob.ReedsSheppStateSpace(float(turning_radius))
         self.nodes = nodes
+        self.detour = detour
         self.a, self.b = self.space.allocState(), self.space.allocState()
         self.cache: dict[tuple[int, int], float] = {}
 
@@ -60,6 +65,8 @@ class _RSCost:
             b.setY(q[1])
             b.setYaw(q[2])
             d = float(self.space.distance(a, b))
+            if self.detour is not None:
+                d += float(self.detour[key[0], key[1]])
             self.cache[key] = d
         return d
 
@@ -122,6 +129,7 @@ def order_stances(
     k: int = 10,
     kicks: int | None = None,
     exact_max: int = 8,
+    checker=None,
 ) -> list[int]:
     """Visiting order of the stances: a short Reeds-Shepp tour from ``start_pose``.
 
@@ -132,8 +140,13 @@ def order_stances(
         return_to_start: the tour closes back at ``start_pose`` (``mission.return_to_start``).
         seed: seed of the perturbations (same inputs and seed, same order).
         k: candidate neighbours per stance.
-        kicks: number of perturbation rounds; default ``min(1000, 10 N)``.
+        kicks: number of perturbation rounds; default ``min(500, 10 N)``.
         exact_max: up to this many stances the optimum is found by enumerating every order.
+        checker: the scenario's :class:`planner.collision.FootprintChecker`. When given,
+            the cost of a pair separated by obstacles (rows of panels, keep-outs) grows by its
+            detour: ``max(0, g - 1.09 e - 2 m)`` with ``g`` the pair's distance on a 1 m
+            clearance grid (:mod:`planner.geodesic`) and ``e`` the straight-line distance;
+            pairs with no grid path cost 10 km more. Without it, pure Reeds-Shepp distance.
 
     Returns:
         Indices into ``poses``, in visiting order (a permutation of ``range(N)``).
@@ -143,14 +156,15 @@ def order_stances(
     if n <= 1:
         return list(range(n))
     nodes = _wrapped_nodes(start_pose, poses)
-    cost = _RSCost(nodes, turning_radius)
+    detour = None if checker is None else detour_matrix(checker, nodes)
+    cost = _RSCost(nodes, turning_radius, detour)
     if n <= exact_max:
         return _exact(cost, n, bool(return_to_start))
     neigh = _neighbours(nodes, cost, k)
     tour = _Tour(_nearest_neighbour(nodes, cost, neigh, k), cost, neigh, closed=bool(return_to_start))
     tour.local_search(range(n + 1))
     rng = np.random.default_rng(seed)
-    kicks = min(1000, 10 * n) if kicks is None else int(kicks)
+    kicks = min(500, 10 * n) if kicks is None else int(kicks)
     best, best_len = list(tour.t), tour.length()
     for _ in range(kicks if n >= 3 else 0):
         touched = tour.double_bridge(rng)
@@ -161,6 +175,37 @@ def order_stances(
         else:
             tour.reset(best)
     return [i - 1 for i in best[1:]]
+
+
+UNREACHABLE = 1.0e4  # [m] extra cost of a pair with no path on the grid
+
+
+def detour_matrix(checker, nodes: np.ndarray, resolution: float = 1.0) -> np.ndarray:
+    """(M, M) detours [m] of node pairs around obstacles (see :func:`order_stances`, ``checker``)."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from planner.geodesic import geodesic_grid
+
+    grid = geodesic_grid(checker, resolution=resolution, penalty=0.0)
+    m = len(nodes)
+    cells = np.array([grid.node(p, search=3.0) for p in nodes])
+    xy = nodes[:, :2]
+    euclid = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+    geo = np.full((m, m), np.inf)
+    ok = np.flatnonzero(cells >= 0)
+    uniq, inv = np.unique(cells[ok], return_inverse=True)
+    for lo in range(0, len(uniq), 64):
+        dist = dijkstra(grid.graph, directed=True, indices=uniq[lo : lo + 64])
+        for r in range(dist.shape[0]):
+            src = ok[inv == lo + r]
+            geo[np.ix_(src, ok)] = dist[r, cells[ok]][None, :]
+    off = np.hypot(*(grid.centres[np.maximum(cells, 0)] - xy).T)
+    geo = geo + off[:, None] + off[None, :]
+    detour = np.clip(geo - 1.09 * euclid - 2.0 * resolution, 0.0, None)
+    detour[~np.isfinite(detour)] = UNREACHABLE
+    detour = np.minimum(detour, detour.T)  # exact symmetry
+    np.fill_diagonal(detour, 0.0)
+    return detour
 
 
 def _exact(cost: _RSCost, n: int, closed: bool) -> list[int]:

@@ -40,7 +40,7 @@ def test_reeds_shepp_is_symmetric_and_at_least_euclidean():
 @pytest.mark.parametrize("closed", [True, False])
 def test_permutation_and_better_than_random_and_nearest_neighbour(closed):
     start, poses = _field(60, seed=1)
-    order = order_stances(start, poses, RHO, return_to_start=closed, seed=0)
+    order = order_stances(start, poses, RHO, return_to_start=closed, seed=0, kicks=200)
     assert sorted(order) == list(range(len(poses)))
     best = tour_length(start, poses, order, RHO, closed)
     rng = np.random.default_rng(5)
@@ -90,3 +90,47 @@ def test_deterministic_and_trivial_sizes():
     assert tour_length(start, poses[:2], two, RHO, False) <= tour_length(
         start, poses[:2], two[::-1], RHO, False
     )
+
+
+def _two_lanes():
+    from planner.collision import FootprintChecker
+    from planner.field import KeepOut, Scenario, Site
+
+    # two lanes (y = 1.6 and y = 5.6) split by a thin wall open at x > 41; stances staggered so that
+    # zig-zagging across the wall would be short if the wall were not there
+    wall = KeepOut("wall", np.array([[-5.0, 3.5], [41.0, 3.5], [41.0, 3.9], [-5.0, 3.9]]))
+    site = Site(bounds=((-5.0, 50.0), (-1.0, 8.0)), start=(-3.0, 1.6, 0.0), keep_out=(wall,))
+    scn = Scenario(name="lanes", site=site, panels=())
+    a = [(x, 1.6, 0.0) for x in np.arange(0.0, 31.0, 10.0)]
+    b = [(x, 5.6, 0.0) for x in np.arange(5.0, 36.0, 10.0)]
+    return scn, FootprintChecker(scn), np.array(a + b)
+
+
+def test_detour_matrix_separates_lanes():
+    from planner.order import _wrapped_nodes, detour_matrix
+
+    scn, chk, poses = _two_lanes()
+    nodes = _wrapped_nodes(scn.site.start, poses)
+    det = detour_matrix(chk, nodes)
+    assert np.array_equal(det, det.T)
+    lane = np.array([0] + [0 if y < 5 else 1 for y in poses[:, 1]])
+    same = lane[:, None] == lane[None, :]
+    assert (det[same] == 0.0).all()
+    # across the wall, near x = 0 the way round by the gap at x > 41 is about 80 m longer
+    i, j = 1, 1 + len(poses) // 2  # (0, 1.6) and (5, 5.6)
+    assert det[i, j] > 60.0
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_obstacle_aware_order_switches_lanes_once(closed):
+    scn, chk, poses = _two_lanes()
+    start = np.array(scn.site.start)
+    order = order_stances(start, poses, RHO, return_to_start=closed, seed=0, checker=chk)
+    assert sorted(order) == list(range(len(poses)))
+    side = [0] + [int(poses[i, 1] > 5) for i in order] + ([0] if closed else [])
+    crossings = sum(a != b for a, b in zip(side[:-1], side[1:], strict=True))
+    assert crossings == (2 if closed else 1)
+    if not closed:  # an open tour under pure Reeds-Shepp distance zig-zags through the wall
+        blind = order_stances(start, poses, RHO, return_to_start=False, seed=0)
+        side = [0] + [int(poses[i, 1] > 5) for i in blind]
+        assert sum(a != b for a, b in zip(side[:-1], side[1:], strict=True)) > crossings

@@ -1,0 +1,155 @@
+"""A coarse grid of the site for obstacle-aware distances and guide paths.
+
+Cells of ``resolution`` [m] cover ``site.bounds``; a cell is open when the
+distance from its centre to every obstacle and to the bounds edge (its
+*clearance*) is at least the rover's half width: any free footprint contains
+the disc of that radius around the base origin, so the base origin never
+crosses a closed cell's centre. Moves go to the 8 neighbours, weighted by
+their length and a penalty for clearance below ``preferred`` so that guide
+paths keep to the middle of aisles.
+
+Used by :mod:`planner.drives` (a guide path for legs whose direct
+Reeds-Shepp curve collides) and :mod:`planner.order` (detour lengths of
+stance pairs separated by obstacles). It is a heuristic: drive paths are
+always checked with the exact footprint.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from planner.collision import FootprintChecker
+
+
+class GeodesicGrid:
+    """Clearance grid and its 8-connected graph.
+
+    Args:
+        checker: the scenario's footprint checker (bounds, obstacles, footprint size).
+        resolution: cell size [m].
+        preferred: clearance [m] below which moves cost more (default: half the
+            footprint diagonal plus 0.3 m).
+        penalty: cost factor at zero extra clearance: a move costs
+            ``length * (1 + penalty * max(0, preferred - c) / preferred)``.
+    """
+
+    def __init__(
+        self,
+        checker: FootprintChecker,
+        resolution: float = 0.5,
+        preferred: float | None = None,
+        penalty: float = 3.0,
+    ) -> None:
+        self.res = float(resolution)  # [m]
+        (xmin, xmax), (ymin, ymax) = checker.bounds
+        self.x0, self.y0 = xmin, ymin
+        self.nx = max(1, math.ceil((xmax - xmin) / self.res))
+        self.ny = max(1, math.ceil((ymax - ymin) / self.res))
+        xs = xmin + (np.arange(self.nx) + 0.5) * self.res
+        ys = ymin + (np.arange(self.ny) + 0.5) * self.res
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")  # (nx, ny)
+        self.centres = np.stack([gx.ravel(), gy.ravel()], axis=1)  # node k = ix * ny + iy
+        m = checker.margin
+        # a free (margin-grown) footprint holds the disc of radius half_width around the base origin
+        clear = np.minimum.reduce(
+            [gx.ravel() - xmin - m, xmax - m - gx.ravel(), gy.ravel() - ymin - m, ymax - m - gy.ravel()]
+        )
+        if checker._tree is not None:
+            pts = shapely.points(self.centres)
+            (qi, _), dist = checker._tree.query_nearest(pts, return_distance=True, all_matches=False)
+            d_obs = np.full(len(pts), np.inf)
+            np.minimum.at(d_obs, qi, dist)
+            clear = np.minimum(clear, d_obs)
+        self.clearance = clear  # [m] per cell centre
+        self.required = checker.half_width  # [m]
+        # lenient by a quarter cell: the grid only guides, the footprint check decides
+        self.open = clear >= self.required - 0.25 * self.res
+        pref = (
+            math.hypot(checker.half_length, checker.half_width) + 0.3
+            if preferred is None
+            else float(preferred)
+        )
+        factor = 1.0 + penalty * np.clip(pref - clear, 0.0, None) / pref
+        n = self.nx * self.ny
+        ix, iy = np.divmod(np.arange(n), self.ny)
+        rows, cols, wts = [], [], []
+        for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            ok = (ix + dx < self.nx) & (iy + dy >= 0) & (iy + dy < self.ny)
+            a = np.flatnonzero(ok)
+            b = (ix[ok] + dx) * self.ny + iy[ok] + dy
+            keep = self.open[a] & self.open[b]
+            a, b = a[keep], b[keep]
+            w = self.res * math.hypot(dx, dy) * 0.5 * (factor[a] + factor[b])
+            rows += [a, b]
+            cols += [b, a]
+            wts += [w, w]
+        self.graph = csr_matrix(
+            (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        )
+
+    def node(self, xy, search: float = 2.0) -> int:
+        """Index of the open cell nearest to ``xy`` within ``search`` [m], or -1."""
+        x, y = float(xy[0]), float(xy[1])
+        ix = min(self.nx - 1, max(0, int((x - self.x0) // self.res)))
+        iy = min(self.ny - 1, max(0, int((y - self.y0) // self.res)))
+        k = ix * self.ny + iy
+        if self.open[k]:
+            return k
+        r = max(1, math.ceil(search / self.res))
+        i0, i1 = max(0, ix - r), min(self.nx, ix + r + 1)
+        j0, j1 = max(0, iy - r), min(self.ny, iy + r + 1)
+        ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
+        cand = (ii * self.ny + jj).ravel()
+        cand = cand[self.open[cand]]
+        if not len(cand):
+            return -1
+        d = np.hypot(self.centres[cand, 0] - x, self.centres[cand, 1] - y)
+        best = int(np.argmin(d))
+        return int(cand[best]) if d[best] <= search else -1
+
+    def distances(self, source_xy, targets_xy, limit: float = np.inf) -> np.ndarray:
+        """Grid distances [m] from ``source_xy`` to ``targets_xy`` (inf: unreachable or beyond ``limit``).
+
+        The distance runs between the nearest open cells; the offsets from
+        the points to their cells are added as straight lines.
+        """
+        targets_xy = np.atleast_2d(np.asarray(targets_xy, dtype=float))
+        s = self.node(source_xy)
+        out = np.full(len(targets_xy), np.inf)
+        if s < 0:
+            return out
+        dist = dijkstra(self.graph, directed=True, indices=s, limit=limit)
+        s_off = math.hypot(*(self.centres[s] - np.asarray(source_xy[:2], dtype=float)))
+        for i, t in enumerate(targets_xy):
+            k = self.node(t)
+            if k >= 0 and np.isfinite(dist[k]):
+                out[i] = dist[k] + s_off + math.hypot(*(self.centres[k] - t[:2]))
+        return out
+
+    def path(self, a_xy, b_xy, limit: float = np.inf) -> np.ndarray | None:
+        """Polyline (M, 2) [m] from ``a_xy`` to ``b_xy`` through open cells, or None if there is none."""
+        s, t = self.node(a_xy), self.node(b_xy)
+        if s < 0 or t < 0:
+            return None
+        dist, pred = dijkstra(self.graph, directed=True, indices=s, limit=limit, return_predecessors=True)
+        if not np.isfinite(dist[t]):
+            return None
+        chain = [t]
+        while chain[-1] != s:
+            chain.append(int(pred[chain[-1]]))
+        cells = self.centres[chain[::-1]]
+        return np.vstack([np.asarray(a_xy[:2], dtype=float), cells, np.asarray(b_xy[:2], dtype=float)])
+
+
+def geodesic_grid(checker: FootprintChecker, resolution: float = 0.5, penalty: float = 3.0) -> GeodesicGrid:
+    """The :class:`GeodesicGrid` of a checker, built once and cached on it."""
+    cache = checker.__dict__.setdefault("_geodesic_grids", {})
+    key = (float(resolution), float(penalty))
+    if key not in cache:
+        cache[key] = GeodesicGrid(checker, resolution=resolution, penalty=penalty)
+    return cache[key]
