@@ -66,10 +66,48 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return status
 
 
+# --------------------------------------------------------------------------- plan
+
+
+def _add_plan(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "plan",
+        help="choose stances, sweep strokes and drives for a scenario; write DIR/plan.json and DIR/plan.png",
+        description="Plan a cleaning mission (spec/plan.md): coverage strokes, reachable stances (minimum "
+        "set cover), the stance tour and the OMPL drive legs. Writes DIR/plan.json (atomically), "
+        "DIR/plan.png (map) "
+        "and DIR/scenario.yaml (a byte copy of the scenario, for `simulate`). Exit 0 when a plan was written "
+        "(even with uncovered parts, listed in the plan and on stderr), 1 when no plan can be made, 2 on bad "
+        "input.",
+        epilog="example: lunarsweep plan scenarios/vsat_pair.yaml -o out/",
+    )
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file, e.g. scenarios/vsat_pair.yaml")
+    p.add_argument(
+        "-o",
+        "--out",
+        default="out",
+        metavar="DIR",
+        help="output directory, created if missing (default: out), e.g. -o out/vsat",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of every random choice (default 0): same scenario and seed, same plan; e.g. --seed 3",
+    )
+    p.set_defaults(func=_cmd_plan)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from planner.plan import plan_command
+
+    return plan_command(args.scenario, args.out, seed=args.seed)
+
+
 # --------------------------------------------------------------------------- parser and main
 
 #: one entry per subcommand, in the order ``--help`` lists them. Add new verbs here.
-SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_add_validate]
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_add_validate, _add_plan]
 
 
 def build_parser() -> argparse.ArgumentParser:
