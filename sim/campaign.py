@@ -194,22 +194,27 @@ def execute_run(spec: RunSpec, plan: dict, scenario, run_fn: RunFn | None = None
 
 
 def contact_windows(metrics: dict) -> list[list[float]]:
-    """Intervals [s] of mission time in which the pad was in contact, from the per-stroke metrics.
+    """Intervals [s] of mission time from first contact to lift-off of each stroke.
 
-    Reads ``(t_contact, t_end)``-like keys of each stroke entry when the simulator reports
-    them (``t_contact``/``t_liftoff``, ``t_sweep_start``/``t_sweep_end``, ``t_start``/``t_end``);
-    returns ``[]`` when it does not.
+    Read from the per-stroke events of the metrics (``settle`` = contact detected,
+    ``liftoff``/``retract``/``abandon``/``done`` = the pad leaves); ``[]`` when the
+    simulator reports no such events.
     """
-    pairs = (("t_contact", "t_liftoff"), ("t_sweep_start", "t_sweep_end"), ("t_start", "t_end"))
+    ends = ("liftoff", "retract", "abandon", "done")
     out: list[list[float]] = []
     for s in metrics.get("strokes") or []:
-        if not isinstance(s, dict):
-            continue
-        for a, b in pairs:
-            t0, t1 = s.get(a), s.get(b)
-            if isinstance(t0, (int, float)) and isinstance(t1, (int, float)) and t1 > t0:
-                out.append([float(t0), float(t1)])
-                break
+        events = s.get("events") if isinstance(s, dict) else None
+        t0 = None
+        for e in events or []:
+            name, t = e.get("event"), e.get("t")
+            if not isinstance(t, (int, float)):
+                continue
+            if name == "settle" and t0 is None:
+                t0 = float(t)
+            elif name in ends and t0 is not None:
+                if t > t0:
+                    out.append([t0, float(t)])
+                t0 = None
     return out
 
 

@@ -133,33 +133,55 @@ def _solve3(jac: np.ndarray, v: np.ndarray, damping: float) -> np.ndarray:
 class JointMove:
     """Coordinated move ``q0 → q1``: every joint on a trapezoid of the same duration.
 
-    The slowest joint at its rate limit sets the cruise; ramps of ``accel_time``.
+    The slowest joint at its rate limit sets the cruise speed. The speed ramps
+    up over ``accel_time`` and down over ``decel_time``; a ramp that lasts one
+    period of the boom's bending mode leaves no residual vibration of that mode
+    (the ramp's spectrum has a zero there), see :func:`boom_period`.
     """
 
-    def __init__(self, t0: float, q0, q1, rates, accel_time: float = 0.5) -> None:
+    def __init__(
+        self, t0: float, q0, q1, rates, accel_time: float = 0.5, decel_time: float | None = None
+    ) -> None:
         self.t0 = float(t0)
         self.q0 = np.asarray(q0, dtype=float)
         self.dq = np.asarray(q1, dtype=float) - self.q0
         rates = np.asarray(rates, dtype=float)
         cruise = float(np.max(np.abs(self.dq) / rates))
-        self.ta = accel_time if cruise > 0 else 0.0
-        self.duration = cruise + self.ta  # trapezoid: area = v_peak (T - ta)
-        self.v_peak = self.dq / (self.duration - self.ta) if cruise > 0 else np.zeros(3)
+        ta = float(accel_time)
+        td = ta if decel_time is None else float(decel_time)
+        if cruise <= 0:
+            ta = td = 0.0
+        self.ta, self.td = ta, td
+        # area under the speed profile: v_peak (T - (ta + td) / 2) = dq, so T = cruise + (ta + td) / 2
+        self.duration = cruise + 0.5 * (ta + td) if cruise > 0 else 0.0
+        span = self.duration - 0.5 * (ta + td)
+        self.v_peak = self.dq / span if cruise > 0 else np.zeros(3)
 
     def rate(self, t: float) -> np.ndarray:
         """Joint rates at time ``t``."""
         tau = t - self.t0
-        T, ta = self.duration, self.ta
+        T, ta, td = self.duration, self.ta, self.td
         if tau <= 0 or tau >= T:
             return np.zeros(3)
         if tau < ta:
-            return self.v_peak * tau / ta
-        if tau > T - ta:
-            return self.v_peak * (T - tau) / ta
+            return self.v_peak * (tau / ta)
+        if tau > T - td:
+            return self.v_peak * ((T - tau) / td)
         return self.v_peak
 
     def done(self, t: float) -> bool:
         return t - self.t0 >= self.duration
+
+
+def boom_period(robot: RobotParams, ext: float) -> float:
+    """Period [s] of the boom's first bending mode at extension ``ext`` (nominal lumped model).
+
+    ``T = 2π sqrt(I / k)``, ``I = ρ e³/3 + m_tip e²`` about the pivot, ``k`` the smaller of the
+    yaw and pitch stiffnesses.
+    """
+    inertia = robot.linear_density * ext**3 / 3.0 + robot.tip_mass * ext**2
+    k = min(robot.yaw_stiffness, robot.pitch_stiffness)
+    return 2.0 * math.pi * math.sqrt(inertia / k)
 
 
 class PathFollower:

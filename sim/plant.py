@@ -100,6 +100,8 @@ class PlantConfig:
         tilt_tipped: base tilt [rad] beyond which the rover counts as tipped over.
         drive_accel: the drive's acceleration limits (linear [m/s²], yaw [rad/s²]): the commanded
             ``(v, ω)`` is reached through a ramp, as motor torque and traction allow.
+        servo_accel: the boom servos' acceleration limits (yaw, pitch [rad/s²], ext [m/s²]): the
+            servo amplifiers ramp to a new commanded rate instead of jumping.
     """
 
     timestep: float = 0.002
@@ -107,16 +109,17 @@ class PlantConfig:
     friction_dynamic: float = 0.3
     shear_stiffness: float = 2000.0
     shear_damping: float = 20.0
-    pad_damping: float = 2.0
+    pad_damping: float = 20.0
     stick_speed: float = 1e-3
     structural_damping: float = 0.05
     servo_kp: tuple[float, float, float] = (2e5, 2e5, 2e5)
     servo_kv: tuple[float, float, float] = (4e3, 4e3, 4e3)
     servo_armature: tuple[float, float, float] = (5.0, 5.0, 5.0)
-    drive_kp: tuple[float, float, float] = (1e5, 1e5, 5e4)
-    drive_kv: tuple[float, float, float] = (5e3, 5e3, 2e3)
+    drive_kp: tuple[float, float, float] = (2e4, 2e4, 2e4)
+    drive_kv: tuple[float, float, float] = (2e3, 2e3, 1e3)
     tilt_tipped: float = 0.15
     drive_accel: tuple[float, float] = (0.5, 1.0)
+    servo_accel: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
 
 def _f(x: float) -> str:
@@ -156,7 +159,7 @@ def build_mjcf(robot: RobotParams, panels, gravity: float, config: PlantConfig, 
     wheels = "\n".join(
         f'      <geom name="{n}" type="sphere" size="{WHEEL_RADIUS}"'
         f' pos="{_v((sx * hx, sy * hy, WHEEL_RADIUS))}"'
-        ' contype="1" conaffinity="0" condim="1" rgba="0.2 0.2 0.2 1"/>'
+        ' contype="1" conaffinity="0" condim="1" solimp="0.0 0.95 0.002" rgba="0.2 0.2 0.2 1"/>'
         for n, (sx, sy) in zip(WHEELS, [(1, 1), (1, -1), (-1, 1), (-1, -1)], strict=True)
     )
     panel_xml = []
@@ -457,14 +460,16 @@ class Plant:
         br[1] += dt * v * math.sin(psi)
         br[2] += dt * w
         q, qd, lo, hi, eff = self.q_ref, self.qdot_ref, self.q_lo, self.q_hi, self._qdot_eff
+        acc = self.config.servo_accel
         for i in range(3):
-            x = float(q[i]) + dt * float(qd[i])
+            a = acc[i] * dt
+            e = float(eff[i])
+            e += max(-a, min(a, float(qd[i]) - e))
+            x = float(q[i]) + dt * e
             if x < lo[i]:
                 x, e = float(lo[i]), 0.0
             elif x > hi[i]:
                 x, e = float(hi[i]), 0.0
-            else:
-                e = float(qd[i])
             q[i] = x
             eff[i] = e
 

@@ -46,7 +46,7 @@ from control.stroke_controller import StrokeController
 from planner import timing
 from planner.coverage import coverage_areas
 from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
-from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, inverse_jacobian
+from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, boom_period, inverse_jacobian
 from sim.perturb import PlantPerturbation
 from sim.plant import Plant, PlantConfig
 from sim.sensors import Readings, SensorSuite
@@ -117,8 +117,11 @@ class MissionRunner:
         max_strokes: int | None = None,
         config: PlantConfig | None = None,
         controller: str = "wbc",
+        wbc_every: int = 1,
     ) -> None:
         self.plan = plan
+        #: the whole-body QP runs every ``wbc_every`` control ticks (1 = every tick)
+        self.wbc_every = max(1, int(wbc_every))
         self.scenario = scenario
         self.robot, self.mission = _plan_robot_mission(plan, scenario)
         self.gravity = float(scenario.site.gravity)
@@ -268,7 +271,10 @@ class MissionRunner:
             False when the move was stopped by a collision.
         """
         r = self.readings
-        mv = JointMove(self.t, r.q, q_target, self.rates)
+        # ramps of one bending period at the start and at the target extension (no residual ringing)
+        ta = min(max(boom_period(self.robot, float(r.q[2])), 0.5), 8.0)
+        td = min(max(boom_period(self.robot, float(q_target[2])), 0.5), 8.0)
+        mv = JointMove(self.t, r.q, q_target, self.rates, accel_time=ta, decel_time=td)
         t_end = self.t + mv.duration
         thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
         while self.t < t_end:
@@ -386,22 +392,44 @@ class MissionRunner:
                 break
             v_task = cmd.vector
             if self.wbc is not None:
-                ctx.task.set_velocity(v_task)
                 f_world = (f if f is not None and f > 0.0 else 0.0) * ctx.frame.n
-                res = self._wbc_step(ctx.task, f_world)
-                if not res.ok:
-                    self.wbc_failures += 1
-                    ctrl.abort(self.t, f"whole-body controller: {res.reason}")
-                if res.top_residual > 1e-6:
-                    ctrl.take_achieved(res.achieved_task_velocity)
-                qd = res.qdot
+                if (
+                    ctx.wbc_res is None
+                    or self.tick >= ctx.wbc_tick + self.wbc_every
+                    or ctrl.phase != ctx.wbc_phase
+                ):
+                    ctx.task.set_velocity(v_task)
+                    res = self._wbc_step(ctx.task, f_world)
+                    ctx.wbc_res, ctx.wbc_tick, ctx.wbc_phase = res, self.tick, ctrl.phase
+                    ctx.wbc_v = v_task.copy()
+                    if not res.ok:
+                        self.wbc_failures += 1
+                        ctrl.abort(self.t, f"whole-body controller: {res.reason}")
+                    qd = res.qdot.copy()
+                    ach = res.achieved_task_velocity
+                    clipped = res.top_residual > 1e-6
+                else:
+                    # between QP solves: the QP's solution plus the boom-only correction for the
+                    # change of the commanded task velocity since (first-order hold of its map)
+                    res = ctx.wbc_res
+                    self._jac(ctx, f if f is not None else 0.0)
+                    dv = v_task - ctx.wbc_v
+                    fr = ctx.frame
+                    qd = res.qdot.copy()
+                    qd[2:5] += ctx.jac_inv @ (-dv[0] * fr.n + dv[1] * fr.t + dv[2] * fr.l)
+                    rt = self.rates
+                    qd[2:5] = np.clip(qd[2:5], -rt, rt)
+                    clipped = res.top_residual > 1e-6
+                    ach = res.achieved_task_velocity + dv
+                if clipped:
+                    ctrl.take_achieved(ach)
                 self._step(
                     name,
                     float(qd[0]),
                     float(qd[1]),
                     qd[2:5],
                     fd=fd if name in ("settle", "sweep", "hold") else math.nan,
-                    vn=float(res.achieved_task_velocity[0]),
+                    vn=float(ach[0]),
                 )
                 continue
             if name in ("settle", "sweep") and f is not None:
@@ -570,6 +598,7 @@ class MissionRunner:
             "mujoco_warnings": self.plant.warnings(),
             "pad_intrusions": self.plant.intrusions,
             "controller": self.controller,
+            "wbc_every": self.wbc_every,
             "wbc_failures": self.wbc_failures,
         }
         return out
@@ -611,6 +640,10 @@ class _StrokeCtx:
     def __init__(self, frame) -> None:
         self.frame = frame
         self.task = None
+        self.wbc_res = None
+        self.wbc_tick = -(10**9)
+        self.wbc_phase = None
+        self.wbc_v = np.zeros(3)
         self.jac = None
         self.jac_inv = None
         self.k_eq = 1.0
@@ -635,6 +668,7 @@ def simulate_plan(
     progress: Callable[[str], None] | None = None,
     max_strokes: int | None = None,
     controller: str = "wbc",
+    wbc_every: int = 1,
 ) -> dict:
     """Run a plan end to end on the physics plant.
 
@@ -655,6 +689,10 @@ def simulate_plan(
         controller: ``"wbc"`` (default: the whole-body QP of :mod:`wbc.controller` maps the
             task velocities every tick, stability rows included) or ``"resolved_rate"`` (the
             inverse boom Jacobian with a 50 Hz stability check: a baseline, faster).
+        wbc_every: solve the whole-body QP every this many control ticks (1 = at the admittance
+            rate, the design); in between, the last solution is held and corrected through the
+            boom's inverse Jacobian for the change of the task velocity (the force loop keeps
+            its rate; stability rows are re-imposed at every solve).
 
     Returns:
         The metrics mapping (``format: lunarsweep.metrics/1``, see :mod:`sim.metrics`).
@@ -676,6 +714,7 @@ def simulate_plan(
         progress=progress,
         max_strokes=max_strokes,
         controller=controller,
+        wbc_every=wbc_every,
     )
     try:
         runner.run()
