@@ -23,7 +23,7 @@ from wbc.cop import CopLinearisation
 from wbc.params import RobotParams
 
 #: names of the four stability rows, in order (base frame: x forward, y left)
-EDGE_NAMES = ("front edge", "rear edge", "left edge", "right edge")
+EDGE_NAMES = ("front edge", "rear edge", "left edge", "right edge")  # rows +c_x, -c_x, +c_y, -c_y
 #: names of the 5 velocity bounds, in order
 BOUND_NAMES = ("base speed", "base yaw rate", "boom yaw", "boom pitch", "boom extension")
 
@@ -87,15 +87,15 @@ class StabilityConstraint:
         self.dt = dt
         self.violated = False
 
-    def slack(self, cop: np.ndarray) -> tuple[float, float, float, float]:
+    def slack(self, cop: np.ndarray | tuple) -> tuple[float, float, float, float]:
         """Distance of ``cop`` to each margin line [m], positive inside (order of :data:`EDGE_NAMES`)."""
         cx, cy = float(cop[0]), float(cop[1])
         return self.hx - cx, self.hx + cx, self.hy - cy, self.hy + cy
 
     def fill(self, lin: CopLinearisation, G: np.ndarray, h: np.ndarray) -> None:  # noqa: N803 - QP notation
         """Rows ``G q̇ ≤ h`` (G: (4, 5), h: (4,)), written in place."""
-        jx, jy = lin.jacobian[0] * self.dt, lin.jacobian[1] * self.dt
-        G[0], G[1], G[2], G[3] = jx, -jx, jy, -jy
+        np.multiply(lin.jacobian, self.dt, out=G[0::2])  # rows 0, 2: +c_x, +c_y
+        np.multiply(lin.jacobian, -self.dt, out=G[1::2])  # rows 1, 3: -c_x, -c_y
         s = self.slack(lin.cop)
         self.violated = min(s) < 0.0
         for k in range(4):

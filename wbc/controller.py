@@ -33,13 +33,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from wbc.constraints import BOUND_NAMES, EDGE_NAMES, JointPositionLimits, StabilityConstraint, VelocityLimits
 from wbc.cop import CopLinearisation, linearise_cop
-from wbc.deflection import MAX_DEFLECTION, _newton, deflect, is_stable
+from wbc.deflection import MAX_DEFLECTION, _newton, deflect
 from wbc.errors import WbcError
 from wbc.model import QDOT_NAMES, RobotModel, RobotState
 from wbc.params import RobotParams
@@ -54,8 +54,7 @@ RESIDUAL_TOL = 1e-6
 CONTACT_FORCE = 0.5
 
 
-@dataclass(frozen=True)
-class SensedState:
+class SensedState(NamedTuple):
     """Sensor-derived inputs of one tick (the controller never reads the plant).
 
     Attributes:
@@ -70,8 +69,7 @@ class SensedState:
     wrist_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
-class WbcResult:
+class WbcResult(NamedTuple):
     """Output of one tick.
 
     Attributes:
@@ -97,7 +95,7 @@ class WbcResult:
     margin: float
     top_residual: float
     deflection: tuple[float, float] = (0.0, 0.0)
-    active: tuple[str, ...] = field(default=())
+    active: tuple[str, ...] = ()
 
     @property
     def base_twist(self) -> tuple[float, float, float]:
@@ -164,6 +162,10 @@ class WholeBodyController:
         self._lb = np.zeros(5)
         self._ub = np.zeros(5)
         self._eye = np.eye(5)
+        self._reg2 = self.regularisation * self._eye
+        self._reg1 = self.regularisation_top * self._eye
+        self._f = np.zeros(3)
+        self._ata: dict[int, tuple] = {}
         self.last_linearisation: CopLinearisation | None = None
         self.last_state: RobotState | None = None
 
@@ -192,35 +194,40 @@ class WholeBodyController:
 
     def _step(self, sensed: SensedState, top: Task, secondary: Sequence[Task]) -> WbcResult:
         robot, g, dt = self.robot, self.gravity, self.dt
-        x, y, th = (float(v) for v in sensed.base_pose)
-        qy, qp, qe = (float(v) for v in sensed.q_boom)
-        f = np.array(sensed.wrist_force, dtype=float)
-        if (
-            not all(map(math.isfinite, (x, y, th, qy, qp, qe)))
-            or not np.all(np.isfinite(f))
-            or f.shape != (3,)
-        ):
-            return self._fail(f"non-finite or malformed sensed state: {sensed!r}", top)
+        x, y, th = sensed.base_pose
+        qy, qp, qe = sensed.q_boom
+        fx, fy, fz = sensed.wrist_force
+        x, y, th, qy, qp, qe = float(x), float(y), float(th), float(qy), float(qp), float(qe)
+        fx, fy, fz = float(fx), float(fy), float(fz)
+        if not all(map(math.isfinite, (x, y, th, qy, qp, qe, fx, fy, fz))):
+            return self._fail(f"non-finite sensed state: {sensed!r}", top)
+        f = self._f
+        f[0], f[1], f[2] = fx, fy, fz
         pose = (x, y, th)
         q_servo = (qy, qp, qe)
         # 1. deflection (warm start), then kinematics at the actual configuration
+        torques = None
         if self.deflected:
-            dy, dp, conv, _, _ = _newton(th + qy, qp, qe, f, robot, g, self._delta, 8)
-            conv = (
-                conv
-                and abs(dy) <= MAX_DEFLECTION
-                and abs(dp) <= MAX_DEFLECTION
-                and is_stable(th + qy + dy, qp + dp, qe, f, robot, g)
-            )
+            dy, dp, conv, _, _, torques = _newton(th + qy, qp, qe, f, robot, g, self._delta, 8)
+            if conv:
+                _, _, h_yy, h_yp, h_pp, _, _ = torques
+                a11 = robot.yaw_stiffness - h_yy
+                conv = (
+                    a11 > 0.0
+                    and a11 * (robot.pitch_stiffness - h_pp) - h_yp * h_yp > 0.0
+                    and abs(dy) <= MAX_DEFLECTION
+                    and abs(dp) <= MAX_DEFLECTION
+                )
             if not conv:
                 d = deflect(th, q_servo, f, robot, g)
-                dy, dp, conv = d.delta[0], d.delta[1], d.ok
+                dy, dp, conv, torques = d.delta[0], d.delta[1], d.ok, None
             if not conv:
                 self._delta = (0.0, 0.0)
                 return self._fail(
                     "stability: the boom statics have no stable equilibrium within "
                     f"{math.degrees(MAX_DEFLECTION):.0f} deg under the measured force |f| = "
-                    f"{np.linalg.norm(f):.2f} N at extension {qe:.2f} m (the boom buckles); retract",
+                    f"{math.sqrt(fx * fx + fy * fy + fz * fz):.2f} N at extension {qe:.2f} m "
+                    "(the boom buckles); retract",
                     top,
                 )
             self._delta = (dy, dp)
@@ -233,10 +240,10 @@ class WholeBodyController:
         a_top, b_top = top.compute(ctx)
         normal = getattr(top, "normal", None)
         if normal is None:
-            fn = float(np.linalg.norm(f))
+            fn = math.sqrt(fx * fx + fy * fy + fz * fz)
             normal = f / fn if fn > CONTACT_FORCE else None
         # 3. constraints
-        lin = linearise_cop(state, f, robot, g, normal, deflected=self.deflected)
+        lin = linearise_cop(state, f, robot, g, normal, self.deflected, torques)
         self.last_linearisation = lin
         if not lin.denominator > 0.0:
             return self._fail(
@@ -245,25 +252,31 @@ class WholeBodyController:
                 m=len(b_top),
             )
         G, h, lb, ub = self._G, self._h, self._lb, self._ub
-        self.stability.fill(lin, G, h)
-        slack = self.stability.slack(lin.cop)
-        margin_now = self.stability.margin + min(slack)
+        stab = self.stability
+        stab.fill(lin, G, h)
+        slack = stab.slack(lin.cop)
+        margin_now = stab.margin + min(slack)
         lb[:] = self.velocity_limits.lower
         ub[:] = self.velocity_limits.upper
         self.joint_limits.fill(q_servo, lb, ub)
-        # priority-2 objective
-        p2 = self.regularisation * self._eye
+        # priority-2 objective (AᵀA cached while a task returns the same row matrix object)
+        p2 = self._reg2.copy()
         q2 = np.zeros(5)
+        cache = self._ata
         for task in secondary:
             a, b = task.compute(ctx)
             w = task.weight
-            p2 = p2 + w * (a.T @ a)
-            q2 = q2 - w * (a.T @ b)
+            hit = cache.get(id(task))
+            if hit is None or hit[0] is not a or hit[1] != w:
+                hit = (a, w, w * (a.T @ a), -w * a.T)
+                cache[id(task)] = hit
+            p2 += hit[2]
+            q2 += hit[3] @ b
         # 4. lexicographic solve
         xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
         if xs is None or not self._feasible(xs):
-            p1 = a_top.T @ a_top + self.regularisation_top * self._eye
-            q1 = -(a_top.T @ b_top)
+            p1 = a_top.T @ a_top + self._reg1
+            q1 = -(b_top @ a_top)
             x1 = self._solve(p1, q1, G, h, None, None, lb, ub)
             if x1 is None or not self._feasible(x1):
                 return self._fail(self._diagnose(lin), top, margin_now, len(b_top))
@@ -271,14 +284,17 @@ class WholeBodyController:
             if xs is None or not self._feasible(xs):
                 xs = x1
         achieved = a_top @ xs
-        resid = float(np.linalg.norm(achieved - b_top))
-        pred = self.stability.margin + min(self.stability.slack(lin.cop + dt * (lin.jacobian @ xs)))
+        r = achieved - b_top
+        resid = math.sqrt(float(r @ r))
+        dc = (lin.jacobian @ xs).tolist()
+        c0 = lin.cop
+        pred = stab.margin + min(stab.slack((c0[0] + dt * dc[0], c0[1] + dt * dc[1])))
         reason, active = "", ()
-        if resid > RESIDUAL_TOL or self.stability.violated:
+        if resid > RESIDUAL_TOL or stab.violated:
             active = self._active(xs)
-            if self.stability.violated:
+            if stab.violated:
                 reason = (
-                    f"stability margin violated now ({margin_now:.3f} m < {self.stability.margin:.3f} m): "
+                    f"stability margin violated now ({margin_now:.3f} m < {stab.margin:.3f} m): "
                     "motions that reduce it further are blocked; "
                 )
             if resid > RESIDUAL_TOL:
@@ -326,7 +342,7 @@ class WholeBodyController:
                 "infeasible: stability rows ("
                 + (", ".join(rows) or "all edges")
                 + ") conflict with the speed and "
-                f"joint limits (CoP {lin.cop.round(3).tolist()} m, margin {self.stability.margin} m)"
+                f"joint limits (CoP [{lin.cop[0]:.3f}, {lin.cop[1]:.3f}] m, margin {self.stability.margin} m)"
             )
         return f"QP solver {self.solver_name!r} failed on a feasible problem; q̇ = 0 commanded"
 

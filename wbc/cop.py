@@ -20,8 +20,13 @@ ext_rate]`` changes
   h_e de + J_cᵀ df)`` with ``H = ∂τ/∂a``);
 * the contact force: moving the servo-side tip into the face (``-n``) by
   ``dx`` raises it by ``k_eq`` per metre, ``df = -k_eq n nᵀ dx`` with
-  ``k_eq`` the task-space stiffness of boom and pad in series (DESIGN.md);
-  applied only when a contact normal is given.
+  ``k_eq`` the task-space stiffness of boom and pad in series,
+  ``1/k_eq = g (K_c − H)⁻¹ gᵀ + 1/k_ee`` with ``g = nᵀ J_c``: DESIGN.md's
+  formula with the loaded boom's geometric stiffness ``H`` (exactly the
+  first-order response of the statics with the face as a spring; a long boom
+  pushed hard softens, and past the peak load ``k_eq < 0``: pushing further
+  *lowers* the force while the boom folds). Applied only when a contact
+  normal is given.
 
 The result is ``c_B(q̇) ≈ c_B0 + dt · J_cop q̇``. The base's forward speed
 moves everything together (no change in ``c_B`` except through the force);
@@ -31,7 +36,6 @@ its heading rate rotates the world-fixed force relative to the robot.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,25 +44,40 @@ from wbc.model import RobotState
 from wbc.params import RobotParams
 
 
-@dataclass(frozen=True)
 class CopLinearisation:
     """The linearised centre of pressure at one tick.
 
     Attributes:
-        cop: ``c_B`` now, base frame [m] (2,).
+        cop: ``c_B`` now, base frame [m] ``(c_x, c_y)``.
         jacobian: ``∂c_B/∂q̇`` (2, 5) [m per unit of q̇ · s]: ``c_B(t + dt) ≈ cop + dt · jacobian @ q̇``.
         force_jacobian: ``∂f/∂q̇`` (3, 5) [N per unit of q̇ · s] (zeros without a contact normal).
-        deflection_jacobian: ``∂a/∂q̇`` (5, 5): actual-configuration rates from the commanded ones.
+        kd: rows 2-3 of the deflection Jacobian minus the identity (2, 5).
         denominator: ``g M − f_z`` [N]; ``<= 0`` means the force lifts the rover.
         k_eq: task-space normal stiffness used for the force prediction [N/m] (0 without contact normal).
     """
 
-    cop: np.ndarray
-    jacobian: np.ndarray
-    force_jacobian: np.ndarray
-    deflection_jacobian: np.ndarray
-    denominator: float
-    k_eq: float
+    __slots__ = ("cop", "jacobian", "_jf", "_kd", "denominator", "k_eq")
+
+    def __init__(self, cop, jacobian, jf, kd, denominator: float, k_eq: float) -> None:
+        self.cop, self.jacobian, self._jf, self._kd = cop, jacobian, jf, kd
+        self.denominator, self.k_eq = denominator, k_eq
+
+    @property
+    def force_jacobian(self) -> np.ndarray:
+        """``∂f/∂q̇`` (3, 5) [N per unit of q̇ · s] (zeros without a contact normal)."""
+        return np.zeros((3, 5)) if self._jf is None else np.array(self._jf)
+
+    @property
+    def kd(self) -> np.ndarray:
+        """Rows 2-3 of the deflection Jacobian minus the identity (2, 5)."""
+        return np.array(self._kd)
+
+    @property
+    def deflection_jacobian(self) -> np.ndarray:
+        """``∂a/∂q̇`` (5, 5): actual-configuration rates from the commanded ones."""
+        d = np.eye(5)
+        d[2:4] += self.kd
+        return d
 
 
 def normal_stiffness(compliance_jacobian: np.ndarray, normal: np.ndarray, robot: RobotParams) -> float:
@@ -75,6 +94,7 @@ def linearise_cop(
     gravity: float,
     contact_normal: np.ndarray | None = None,
     deflected: bool = True,
+    torques: tuple[float, ...] | None = None,
 ) -> CopLinearisation:
     """Linearise the centre of pressure at the actual (deflected) configuration ``state``.
 
@@ -87,52 +107,85 @@ def linearise_cop(
             the force prediction. ``None``: the force is held constant.
         deflected: include the deflection sensitivity (``False`` = a rigid
             boom, the baseline the compliant model is compared with).
+        torques: :func:`wbc.deflection.boom_torques` at ``state`` if already
+            computed (saves its evaluation).
     """
-    f = force_world
+    # Plain floats: on a 2x5 result, numpy's per-call overhead costs more than the arithmetic.
+    fx, fy, fz = float(force_world[0]), float(force_world[1]), float(force_world[2])
     x, y, th = state.base_pose
     yaw, pitch, ext = state.q_boom
-    j_tip = state.tip_jacobian
-    # --- deflection sensitivity at constant force: D0 = I + E (K - H)^-1 [H_psi, H_psi, H_a, h_e] ---
-    d0 = np.eye(5)
-    kinv = None
+    jt = state.tip_jacobian.tolist()
+    jc = state.com_jacobian.tolist()
+    rho = robot.linear_density
+    r5 = range(5)
+    # deflection sensitivity at constant force: rows 2-3 of D0 = I + E kd,
+    # kd = (K - H)^-1 [H_psi, H_psi, H_a, h_e]
     if deflected:
-        _, _, h_yy, h_yp, h_pp, h_ye, h_pe = boom_torques(th + yaw, pitch, ext, f, robot, gravity)
+        t = boom_torques(th + yaw, pitch, ext, (fx, fy, fz), robot, gravity) if torques is None else torques
+        _, _, h_yy, h_yp, h_pp, h_ye, h_pe = t
         a11, a12, a22 = robot.yaw_stiffness - h_yy, -h_yp, robot.pitch_stiffness - h_pp
         det = a11 * a22 - a12 * a12
-        kinv = np.array([[a22, -a12], [-a12, a11]]) / det  # (K - H)^-1
-        hmat = np.array([[0.0, h_yy, h_yy, h_yp, h_ye], [0.0, h_yp, h_yp, h_pp, h_pe]])
-        d0[2:4] += kinv @ hmat
-    # --- force prediction ---
-    jf = np.zeros((3, 5))
+        i00, i01, i11 = a22 / det, -a12 / det, a11 / det  # (K - H)^-1, symmetric
+        h0 = (0.0, h_yy, h_yy, h_yp, h_ye)
+        h1 = (0.0, h_yp, h_yp, h_pp, h_pe)
+        kd0 = [i00 * h0[j] + i01 * h1[j] for j in r5]
+        kd1 = [i01 * h0[j] + i11 * h1[j] for j in r5]
+    else:
+        i00 = i01 = i11 = 0.0
+        kd0 = [0.0] * 5
+        kd1 = [0.0] * 5
+    # force prediction: df = -k_eq n (n^T J_tip D0) q̇ dt
     k_eq = 0.0
+    jf = None
     if contact_normal is not None:
-        n = contact_normal
-        k_eq = normal_stiffness(state.compliance_jacobian, n, robot)
-        jf = np.outer(-k_eq * n, n @ (j_tip @ d0))
-    dmat = d0
-    if deflected and contact_normal is not None:
-        dmat = d0.copy()
-        dmat[2:4] += kinv @ (state.compliance_jacobian.T @ jf)
-    # --- centre of pressure and its Jacobian (site frame, then base frame) ---
+        n0, n1, n2 = float(contact_normal[0]), float(contact_normal[1]), float(contact_normal[2])
+        n_j = [n0 * jt[0][j] + n1 * jt[1][j] + n2 * jt[2][j] for j in r5]
+        g0, g1 = n_j[2], n_j[3]  # n^T J_c
+        if deflected:  # loaded boom: geometric stiffness included, 1/k_x = g (K - H)^-1 g^T
+            c_boom = i00 * g0 * g0 + 2.0 * i01 * g0 * g1 + i11 * g1 * g1
+        else:  # DESIGN.md's unloaded boom, 1/k_x = g K^-1 g^T
+            c_boom = g0 * g0 / robot.yaw_stiffness + g1 * g1 / robot.pitch_stiffness
+        c_all = c_boom + 1.0 / robot.pad_stiffness  # [m/N]
+        if abs(c_all) < 1e-12:  # at the snap-through point: any motion changes the force without bound
+            c_all = 1e-12 if c_all >= 0 else -1e-12
+        k_eq = 1.0 / c_all
+        row = [n_j[j] + g0 * kd0[j] + g1 * kd1[j] for j in r5]
+        jf = [[-k_eq * n0 * v for v in row], [-k_eq * n1 * v for v in row], [-k_eq * n2 * v for v in row]]
+        # (K - H)^-1 J_c^T J_f = -k_eq ((K - H)^-1 J_c^T n) row
+        u0, u1 = k_eq * (i00 * g0 + i01 * g1), k_eq * (i01 * g0 + i11 * g1)
+        kd0 = [kd0[j] - u0 * row[j] for j in r5]
+        kd1 = [kd1[j] - u1 * row[j] for j in r5]
     m = state.mass
-    s = m * state.com
-    j_s = state.first_moment_jacobian() @ dmat
-    p = state.pad
-    j_p = j_tip @ dmat
-    den = gravity * m - f[2]
-    num = gravity * s[:2] + p[2] * f[:2] - p[:2] * f[2]
-    c_w = num / den
-    j_num = (
-        gravity * j_s[:2] + np.outer(f[:2], j_p[2]) + p[2] * jf[:2] - j_p[:2] * f[2] - np.outer(p[:2], jf[2])
-    )
-    j_den = -jf[2]
-    j_den[4] += gravity * robot.linear_density
-    j_cw = (j_num - np.outer(c_w, j_den)) / den
+    cx, cy, cz = state.com.tolist()
+    px, py, pz = state.pad.tolist()
+    sx, sy = m * cx, m * cy
+    g = gravity
+    den = g * m - fz
+    cwx = (g * sx + pz * fx - px * fz) / den
+    cwy = (g * sy + pz * fy - py * fz) / den
     c, sn = math.cos(th), math.sin(th)
-    rt = np.array([[c, sn], [-sn, c]])
-    c_b = rt @ (c_w - (x, y))
-    j_cb = rt @ j_cw
-    j_cb[0, 0] -= 1.0  # the base moves forward under the CoP
-    j_cb[0, 1] += c_b[1]  # the heading rate turns the base frame
-    j_cb[1, 1] -= c_b[0]
-    return CopLinearisation(c_b, j_cb, jf, dmat, float(den), float(k_eq))
+    # d(c_W)/dq̇ * den = g dS_xy + f_xy dp_z - f_z dp_xy + p_z df_xy - p_xy df_z - c_W (g rho de - df_z)
+    jsx, jsy = jc[0], jc[1]
+    jpx, jpy, jpz = jt
+    zx = [g * m * jsx[j] + fx * jpz[j] - fz * jpx[j] for j in r5]
+    zy = [g * m * jsy[j] + fy * jpz[j] - fz * jpy[j] for j in r5]
+    zx[4] += g * rho * (cx - cwx)  # mass growth of S and of the denominator
+    zy[4] += g * rho * (cy - cwy)
+    # chain with the deflection: Z D = Z + Z[:, 2:4] kd (the force terms are not chained)
+    x2, x3, y2, y3 = zx[2], zx[3], zy[2], zy[3]
+    zx = [zx[j] + x2 * kd0[j] + x3 * kd1[j] for j in r5]
+    zy = [zy[j] + y2 * kd0[j] + y3 * kd1[j] for j in r5]
+    if jf is not None:
+        bx, by = cwx - px, cwy - py
+        zx = [zx[j] + pz * jf[0][j] + bx * jf[2][j] for j in r5]
+        zy = [zy[j] + pz * jf[1][j] + by * jf[2][j] for j in r5]
+    # base frame: R^T / den, then the base's own motion
+    a, b = c / den, sn / den
+    jbx = [a * zx[j] + b * zy[j] for j in r5]
+    jby = [a * zy[j] - b * zx[j] for j in r5]
+    dx, dy = cwx - x, cwy - y
+    cbx, cby = c * dx + sn * dy, -sn * dx + c * dy
+    jbx[0] -= 1.0  # the base moves forward under the CoP
+    jbx[1] += cby  # the heading rate turns the base frame
+    jby[1] -= cbx
+    return CopLinearisation((cbx, cby), np.array([jbx, jby]), jf, (kd0, kd1), den, k_eq)

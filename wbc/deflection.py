@@ -122,17 +122,20 @@ def _newton(
     gravity: float,
     d0: tuple[float, float],
     max_iter: int,
-) -> tuple[float, float, bool, int, float]:
+) -> tuple[float, float, bool, int, float, tuple]:
+    """Newton on K δ = τ(q_s + δ); returns (δ_yaw, δ_pitch, converged, iterations, residual, torques at δ)."""
     ky, kp = robot.yaw_stiffness, robot.pitch_stiffness
     tol = TOL * max(ky, kp)
     dy, dp = d0
     res = math.inf
+    t = ()
     for it in range(max_iter + 1):
-        t_y, t_p, h_yy, h_yp, h_pp, _, _ = boom_torques(psi_s + dy, th_s + dp, ext, f, robot, gravity)
+        t = boom_torques(psi_s + dy, th_s + dp, ext, f, robot, gravity)
+        t_y, t_p, h_yy, h_yp, h_pp, _, _ = t
         r_y, r_p = ky * dy - t_y, kp * dp - t_p
         res = math.hypot(r_y, r_p)
         if res <= tol:
-            return dy, dp, True, it, res
+            return dy, dp, True, it, res, t
         if it == max_iter:
             break
         a11, a12, a22 = ky - h_yy, -h_yp, kp - h_pp
@@ -147,7 +150,7 @@ def _newton(
         dy, dp = dy + sy, dp + sp
         if not (math.isfinite(dy) and math.isfinite(dp)) or abs(dp) > 2 * math.pi or abs(dy) > 2 * math.pi:
             break
-    return dy, dp, False, it, res
+    return dy, dp, False, it, res, t
 
 
 def is_stable(
@@ -184,14 +187,14 @@ def deflect(
     th_s, ext = float(q[1]), float(q[2])
     f = np.asarray(force_world, dtype=float)
     d0 = (0.0, 0.0) if delta0 is None else (float(delta0[0]), float(delta0[1]))
-    dy, dp, ok, it, res = _newton(psi_s, th_s, ext, f, robot, gravity, d0, max_iter)
+    dy, dp, ok, it, res, _ = _newton(psi_s, th_s, ext, f, robot, gravity, d0, max_iter)
     total = it
     if not (ok and is_stable(psi_s + dy, th_s + dp, ext, f, robot, gravity)):
         # Continuation: ramp gravity and force up from zero, following the physical branch.
         dy, dp = 0.0, 0.0
         for k in range(1, CONTINUATION_STEPS + 1):
             s = k / CONTINUATION_STEPS
-            dy, dp, ok, it, res = _newton(psi_s, th_s, ext, s * f, robot, s * gravity, (dy, dp), MAX_ITER)
+            dy, dp, ok, it, res, _ = _newton(psi_s, th_s, ext, s * f, robot, s * gravity, (dy, dp), MAX_ITER)
             total += it
             if not ok:
                 break

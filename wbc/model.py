@@ -159,6 +159,7 @@ class RobotModel:
         self.data = self.model.createData()
         self.joint_id = {name: self.model.getJointId(name) for name in JOINT_NAMES}
         self.frame_id = {name: self.model.getFrameId(name) for name in ("base", "pivot", "pad")}
+        self._pad_id = self.frame_id["pad"]
         self._boom_joint = self.joint_id["boom_pitch"]
         self._ext = float("nan")
         self._lever = np.zeros(3)
@@ -207,20 +208,19 @@ class RobotState:
         "base_pose",
         "q_boom",
         "pad",
-        "pivot",
         "com",
         "mass",
         "tip_jacobian",
         "com_jacobian",
-        "compliance_jacobian",
-        "rotation",
         "_rho",
+        "_mount",
     )
 
     def __init__(self, robot_model: RobotModel, base_pose: np.ndarray, q_boom: np.ndarray) -> None:
         try:
-            x, y, th = (float(v) for v in base_pose)
-            yaw, pitch, ext = (float(v) for v in q_boom)
+            x, y, th = base_pose
+            yaw, pitch, ext = q_boom
+            x, y, th, yaw, pitch, ext = float(x), float(y), float(th), float(yaw), float(pitch), float(ext)
         except (TypeError, ValueError) as exc:
             raise ModelError(
                 f"base_pose and q_boom must have 3 numbers each, got {base_pose!r}, {q_boom!r}"
@@ -230,28 +230,49 @@ class RobotState:
         rm = robot_model
         rm.set_extension(ext)
         model, data, q = rm.model, rm.data, rm._q
-        q[0], q[1], q[2], q[3], q[4], q[5], q[6] = x, y, math.cos(th), math.sin(th), yaw, pitch, ext
+        c, s = math.cos(th), math.sin(th)
+        q[0], q[1], q[2], q[3], q[4], q[5], q[6] = x, y, c, s, yaw, pitch, ext
         j_com6 = pin.jacobianCenterOfMass(model, data, q, False)  # also runs FK and the joint Jacobians
         pin.updateFramePlacements(model, data)
-        fid = rm.frame_id
-        j_pad6 = pin.getFrameJacobian(model, data, fid["pad"], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        self.pad = data.oMf[fid["pad"]].translation.copy()  # Pinocchio returns views into data
-        self.pivot = data.oMf[fid["pivot"]].translation.copy()
-        self.com = data.com[0].copy()
-        self.mass = float(data.mass[0])
-        self.rotation = data.oMf[fid["base"]].rotation.copy()
-        j_com = j_com6[:, QDOT_COLUMNS]
+        j_pad6 = pin.getFrameJacobian(model, data, rm._pad_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        pad = data.oMf[rm._pad_id].translation.copy()  # Pinocchio returns views into data
+        com = data.com[0].copy()
+        mass = data.mass[0]
+        # q̇ columns [v, ω, yaw, pitch, ext] = Pinocchio's [v_x, ω, ...]: drop column 1 (v_y) by a view.
+        j_com6[:, 1] = j_com6[:, 0]
+        j_com = j_com6[:, 1:]
         # Mass growth: d(com)/d(ext) += rho (pad - com) / M.
         rho = rm.robot.linear_density
-        j_com[:, 4] += (rho / self.mass) * (self.pad - self.com)
-        self.com_jacobian = j_com
-        self.tip_jacobian = j_pad6[:3, QDOT_COLUMNS]
-        self.compliance_jacobian = self.tip_jacobian[:, 2:4]
+        j_com[:, 4] += (rho / mass) * (pad - com)
+        j_pad6[:3, 1] = j_pad6[:3, 0]
+        j_tip = j_pad6[:3, 1:]
+        for a in (pad, com, j_com, j_tip):
+            a.flags.writeable = False
+        self.pad, self.com, self.mass = pad, com, mass
+        self.com_jacobian, self.tip_jacobian = j_com, j_tip
         self._rho = rho
+        self._mount = rm.robot.mount
         self.base_pose = (x, y, th)
         self.q_boom = (yaw, pitch, ext)
-        for a in (self.pad, self.pivot, self.com, self.com_jacobian, self.tip_jacobian, self.rotation):
-            a.flags.writeable = False
+
+    @property
+    def compliance_jacobian(self) -> np.ndarray:
+        """``J_c = ∂pad/∂(yaw, pitch)`` (3, 2) [m/rad] (a read-only view of the tip Jacobian)."""
+        return self.tip_jacobian[:, 2:4]
+
+    @property
+    def pivot(self) -> np.ndarray:
+        """Boom pivot in the site frame [m] (3,)."""
+        x, y, th = self.base_pose
+        mx, my, mz = self._mount
+        c, s = math.cos(th), math.sin(th)
+        return np.array([x + c * mx - s * my, y + s * mx + c * my, mz])
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Base heading as the rotation ``R_WB`` (3, 3)."""
+        c, s = math.cos(self.base_pose[2]), math.sin(self.base_pose[2])
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
     @property
     def first_moment(self) -> np.ndarray:

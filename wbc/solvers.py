@@ -14,6 +14,7 @@ is the fastest one measured there (DAQP).
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable
 
@@ -85,16 +86,14 @@ def get_backend(name: str) -> QpFunction:
     else:
 
         def solve(P, q, G, h, A, b, lb, ub):  # noqa: N803 - QP notation
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                return fun(P, q, G, h, A, b, lb, ub, **settings)
+            return fun(P, q, G, h, A, b, lb, ub, **settings)
 
     def safe(P, q, G, h, A, b, lb, ub):  # noqa: N803 - QP notation
         try:
             x = solve(P, q, G, h, A, b, lb, ub)
         except Exception:  # noqa: BLE001 - a backend failure is a failed solve, never an exception in the loop
             return None
-        if x is None or not np.all(np.isfinite(x)):
+        if x is None or not all(map(math.isfinite, x.tolist())):
             return None
         return x
 

@@ -259,28 +259,31 @@ class BoomJointTask(Task):
         self.target = None if target is None else np.asarray(target, dtype=float).copy()
         if self.target is not None and (self.target.shape != (3,) or not np.all(np.isfinite(self.target))):
             raise WbcError(f"boom target must be 3 finite numbers [yaw, pitch, ext], got {target!r}")
+        self._target = None if self.target is None else self.target.tolist()
         self.gain = float(gain)
         self.weight = float(weight)
         self._b = np.zeros(3)
 
-    def error(self, q_servo: tuple[float, float, float], robot: RobotParams) -> np.ndarray:
+    def error(self, q_servo: tuple[float, float, float], robot: RobotParams) -> list[float]:
         """``target − q`` [rad, rad, m]."""
-        tgt = self.target
-        if tgt is None:
-            tgt = 0.5 * (np.asarray(robot.joint_lower) + np.asarray(robot.joint_upper))
-        return np.asarray(tgt) - np.asarray(q_servo)
+        if self.target is None:
+            lo, hi = robot.joint_lower, robot.joint_upper
+            return [0.5 * (lo[j] + hi[j]) - q_servo[j] for j in range(3)]
+        t = self._target
+        return [t[0] - q_servo[0], t[1] - q_servo[1], t[2] - q_servo[2]]
 
     def done(self, q_servo: tuple[float, float, float], robot: RobotParams, tol: float = 1e-3) -> bool:
         """Every joint within ``tol`` of its target."""
-        return bool(np.max(np.abs(self.error(q_servo, robot))) <= tol)
+        return max(abs(e) for e in self.error(q_servo, robot)) <= tol
 
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
         r = ctx.robot
         e = self.error(ctx.q_servo, r)
         rates = r.joint_rates
-        for j in range(3):
-            self._b[j] = min(max(self.gain * float(e[j]), -rates[j]), rates[j])
-        return _BOOM_ROWS, self._b
+        k = self.gain
+        b = self._b
+        b[0], b[1], b[2] = (min(max(k * e[j], -rates[j]), rates[j]) for j in range(3))
+        return _BOOM_ROWS, b
 
 
 class BoomPostureTask(BoomJointTask):

@@ -1,0 +1,205 @@
+"""Whole-body controller tick time, per QP backend, side by side with Pink's ``solve_ik``.
+
+One "tick" is what the mission runner pays every 2 ms: the model update
+(boom deflection, Pinocchio kinematics at the deflected configuration), the
+QP build (tasks, bounds, the stability rows) and the solve. The sequence of
+sensed states is a sweep stroke up a vertical face at 5 m reach with a
+2 N contact force plus sensor noise.
+
+Pink (``pin-pink``, benchmark-only extra) gets the same robot model, the same
+tasks (tip velocity as a frame task, base hold, boom posture), the same
+limits (configuration, velocity, no sideways base velocity) and the same
+stability rows (computed by our deflection and CoP code, as a Pink ``Limit``),
+solved with the same backend (DAQP). Pink solves one weighted QP; ours is a
+strict lexicographic cascade (usually one QP, see ``wbc/controller.py``).
+
+Times are wall clock (``perf_counter_ns``) per tick; the CPU time of the
+thread is printed too, since the machine may be shared. Usage::
+
+    python benchmarks/wbc_tick.py [--ticks 3000]
+
+The last line is ``wbc_tick median_us=M p99_us=P pink_median_us=Q ratio=R``
+(default backend vs Pink, ratio = M / Q).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from wbc.controller import SensedState, WholeBodyController
+from wbc.cop import linearise_cop
+from wbc.deflection import _newton
+from wbc.model import RobotState, to_pinocchio_q
+from wbc.params import RobotParams
+from wbc.solvers import DEFAULT_SOLVER, available
+from wbc.tasks import BaseHoldTask, BoomPostureTask, TipVelocityTask
+
+GRAVITY = 1.62  # [m/s^2]
+DT = 1.0 / 500.0  # [s]
+
+
+def stroke_states(robot: RobotParams, n: int, seed: int = 0) -> list[tuple[SensedState, np.ndarray]]:
+    """Sensed states along a vertical stroke on a face 5 m ahead, and the commanded task velocity."""
+    rng = np.random.default_rng(seed)
+    normal = np.array([-1.0, 0.0, 0.0])  # the face looks back at the rover
+    out = []
+    for k in range(n):
+        s = k / max(n - 1, 1)
+        pitch = -0.1 + 0.6 * s  # [rad]
+        ext = 5.0 / math.cos(pitch)  # pad on the plane x = pivot + 5 m
+        q = (0.05 * math.sin(6 * s), pitch, ext)
+        force = (2.0 + rng.normal(0, robot.force_noise)) * normal + rng.normal(0, robot.force_noise, 3)
+        v = np.array([0.01 * math.sin(20 * s), 0.05, 0.0])  # [v_n, v_t, v_l]
+        out.append((SensedState((0.0, 0.0, 0.0), q, tuple(force)), v))
+    return out
+
+
+def percentile(a: list[float], p: float) -> float:
+    return float(np.percentile(np.asarray(a), p))
+
+
+def time_ours(robot, states, solver):
+    ctrl = WholeBodyController(robot, GRAVITY, solver=solver, dt=DT)
+    task = TipVelocityTask([-1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+    secondary = [BaseHoldTask(), BoomPostureTask()]
+    wall, cpu, worst, qdots = [], [], 0.0, []
+    for sensed, v in states:
+        task.set_velocity(v)
+        t0, c0 = time.perf_counter_ns(), time.thread_time_ns()
+        res = ctrl.step(sensed, task, secondary)
+        c1, t1 = time.thread_time_ns(), time.perf_counter_ns()
+        wall.append((t1 - t0) * 1e-3)
+        cpu.append((c1 - c0) * 1e-3)
+        if res.ok:
+            x = res.qdot
+            viol = max(
+                float(np.max(ctrl._G @ x - ctrl._h)), float(np.max(ctrl._lb - x)), float(np.max(x - ctrl._ub))
+            )
+            worst = max(worst, viol)
+        qdots.append(res.qdot)
+    return wall, cpu, worst, np.array(qdots)
+
+
+def time_pink(robot, states):
+    import pink
+    from pink.limits import ConfigurationLimit, Limit, VelocityLimit
+    from pink.tasks import FrameTask, PostureTask
+
+    ctrl = WholeBodyController(robot, GRAVITY, dt=DT)  # only its model and constraint objects are used
+    model = ctrl.model.model
+    data = model.createData()
+    cols = [0, 2, 3, 4, 5]
+
+    class NoSideways(Limit):
+        """v_y = 0 (differential drive) as two inequalities."""
+
+        def __init__(self):
+            self.G = np.zeros((2, model.nv))
+            self.G[0, 1], self.G[1, 1] = 1.0, -1.0
+            self.h = np.zeros(2)
+
+        def compute_qp_inequalities(self, configuration, dt):
+            return self.G, self.h
+
+    class Stability(Limit):
+        """The same deflected-CoP rows as ours (G q̇ ≤ h, q̇ = Δq[cols] / dt)."""
+
+        def __init__(self):
+            self.G = np.zeros((4, model.nv))
+            self.h = np.zeros(4)
+
+        def set(self, G, h):  # noqa: N803
+            self.G[:, cols] = G / DT
+            self.h[:] = h
+
+        def compute_qp_inequalities(self, configuration, dt):
+            return self.G, self.h
+
+    stab = Stability()
+    limits = [ConfigurationLimit(model), VelocityLimit(model), NoSideways(), stab]
+    tip = FrameTask("pad", position_cost=1.0, orientation_cost=0.0)
+    base = FrameTask("base", position_cost=1.0, orientation_cost=1.0)
+    mid = 0.5 * (np.asarray(robot.joint_lower) + np.asarray(robot.joint_upper))
+    posture = PostureTask(cost=0.1)
+    q0 = to_pinocchio_q((0, 0, 0), mid)
+    posture.set_target(q0)
+    tasks = [tip, base, posture]
+    normal = np.array([-1.0, 0.0, 0.0])
+    tangent = np.array([0.0, 0.0, 1.0])
+    frame = np.array([-normal, tangent, np.cross(normal, tangent)])
+    configuration = pink.Configuration(model, data, q0)
+    delta = (0.0, 0.0)
+    wall, cpu, qdots = [], [], []
+    G, h = ctrl._G, ctrl._h
+    for sensed, v in states:
+        t0, c0 = time.perf_counter_ns(), time.thread_time_ns()
+        # same model update as ours: deflection, kinematics at the deflected configuration
+        x, y, th = sensed.base_pose
+        qy, qp, qe = sensed.q_boom
+        f = np.array(sensed.wrist_force)
+        dy, dp, _, _, _, torques = _newton(th + qy, qp, qe, f, robot, GRAVITY, delta, 8)
+        delta = (dy, dp)
+        qa = (qy + dy, qp + dp, qe)
+        state = RobotState(ctrl.model, (x, y, th), qa)
+        lin = linearise_cop(state, f, robot, GRAVITY, normal, True, torques)
+        ctrl.stability.fill(lin, G, h)
+        stab.set(G, h)
+        configuration.update(to_pinocchio_q((x, y, th), qa))
+        pad = configuration.get_transform_frame_to_world("pad").copy()
+        pad.translation = pad.translation + DT * (frame.T @ v)
+        tip.set_target(pad)
+        base.set_target(configuration.get_transform_frame_to_world("base"))
+        vel = pink.solve_ik(configuration, tasks, DT, solver="daqp", limits=limits, safety_break=False)
+        c1, t1 = time.thread_time_ns(), time.perf_counter_ns()
+        wall.append((t1 - t0) * 1e-3)
+        cpu.append((c1 - c0) * 1e-3)
+        qdots.append(vel[cols])
+    return wall, cpu, np.array(qdots)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--ticks", type=int, default=3000, help="ticks per backend, e.g. 3000")
+    args = parser.parse_args(argv)
+    robot = RobotParams()
+    states = stroke_states(robot, args.ticks)
+    warm = stroke_states(robot, 300, seed=1)
+    print(f"# load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", file=sys.stderr)
+    rows = {}
+    for name in available():
+        print(f"# timing {name} ...", file=sys.stderr)
+        time_ours(robot, warm, name)
+        rows[name] = time_ours(robot, states, name)
+    print("# timing pink ...", file=sys.stderr)
+    time_pink(robot, warm)
+    p_wall, p_cpu, p_q = time_pink(robot, states)
+    ref = rows[DEFAULT_SOLVER][3]
+    print(
+        f"{'backend':<16}{'median_us':>10}{'p99_us':>10}{'cpu_med_us':>11}{'max_viol':>11}{'|dq-daqp|':>11}"
+    )
+    for name, (wall, cpu, worst, q) in rows.items():
+        diff = float(np.max(np.abs(q - ref)))
+        print(
+            f"{name:<16}{np.median(wall):>10.1f}{percentile(wall, 99):>10.1f}{np.median(cpu):>11.1f}"
+            f"{worst:>11.1e}{diff:>11.1e}"
+        )
+    print(
+        f"{'pink solve_ik':<16}{np.median(p_wall):>10.1f}{percentile(p_wall, 99):>10.1f}"
+        f"{np.median(p_cpu):>11.1f}"
+        f"{'-':>11}{float(np.max(np.abs(p_q - ref))):>11.1e}"
+    )
+    m = float(np.median(rows[DEFAULT_SOLVER][0]))
+    p99 = percentile(rows[DEFAULT_SOLVER][0], 99)
+    q = float(np.median(p_wall))
+    print(f"wbc_tick median_us={m:.1f} p99_us={p99:.1f} pink_median_us={q:.1f} ratio={m / q:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
