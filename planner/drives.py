@@ -1,15 +1,26 @@
 r"""Drive legs between stances: Reeds-Shepp paths that keep the rover footprint free.
 
 A leg is planned in OMPL's Reeds-Shepp state space (``robot.turning_radius``),
-with :class:`planner.collision.FootprintChecker` as validity checker:
+with :class:`planner.collision.FootprintChecker` deciding what is free:
 
 1. the direct Reeds-Shepp curve between the two poses is sampled and checked
    in one vectorised call (most legs on open ground need nothing else);
-2. otherwise RRT-Connect searches (OMPL RNG seeded per leg, stopped on the
-   first exact solution or after ``max_iterations``), OMPL's
-   ``reduceVertices`` shortens it with a fixed step count, then a greedy
-   deterministic shortcut replaces runs of waypoints by single Reeds-Shepp
-   curves where those are free.
+2. otherwise a guide path is taken from the clearance grid of
+   :mod:`planner.geodesic` (Dijkstra through cells whose centre is at least
+   half the rover width from every obstacle, preferring the middle of
+   aisles); poses every ~1.6 m along it, headed along the path (or all
+   reversed, whichever leaves fewer blocked pieces), are joined by
+   Reeds-Shepp curves, and each blocked piece is re-planned by RRT-Connect
+   (OMPL RNG seeded per piece from ``seed``, the checker as validity checker,
+   stopped on the first exact solution or after ``max_iterations``; OMPL's
+   ``reduceVertices`` with a fixed step count) in a box around it, then in
+   the whole site;
+3. with no guide path at all (the goal is walled in on the grid),
+   RRT-Connect over the whole site decides, and raises :class:`DriveError`
+   when it finds nothing;
+4. a deterministic shortcut replaces runs of waypoints by single
+   Reeds-Shepp curves where those are free (exponential + binary search
+   along the chain, repeated while it gets shorter).
 
 The result is sampled along each Reeds-Shepp curve at equal arc length, at
 most ``step`` apart (default ``min(0.1, 0.1 * turning_radius)`` [m], so
@@ -20,9 +31,13 @@ checker can recompute; with this sampling it is within
 :math:`(\Delta s/\rho)^2/24` (relative, :math:`<5\cdot10^{-4}`) of the
 Reeds-Shepp curve length.
 
+Headings: the interior entries are continuous (unwrapped from the first
+entry); the last entry is the goal pose as given, so the last heading step
+may differ by a multiple of 2 pi: compare headings wrapped, as the spec does.
+
 Determinism: the same inputs and ``seed`` give byte-identical paths (the
-search uses no time limit unless it runs out of iterations; RNG seeds come
-from ``seed``).
+search uses no time limit unless it runs out of iterations, which fails the
+leg; RNG seeds come from ``seed``).
 """
 
 from __future__ import annotations
@@ -38,6 +53,7 @@ from wbc.params import RobotParams
 
 MAX_STEP = 0.25  # [m] spec limit between consecutive entries
 MAX_TURN = 0.2  # [rad] spec limit between consecutive entries
+COARSE_STEP = 0.3  # [m] arc step of the quick rejection pass before a curve is checked at full resolution
 
 
 class DriveError(LunarsweepError):
@@ -146,19 +162,21 @@ class _RSSpace:
             out += self._cusps(float(a), float(b), d, depth + 1)
         return out
 
-    def sample(self, p, q, step: float) -> tuple[np.ndarray, float]:
+    def sample(self, p, q, step: float, cusps: bool = True) -> tuple[np.ndarray, float]:
         """Poses along the Reeds-Shepp curve p -> q, at most ``step`` [m] of arc apart, and its length [m].
 
-        The cusps (motion reversals) are sample points, and between them the
-        samples are at equal arc length, so the heading change between
-        consecutive entries never exceeds the arc length over the turning
-        radius. The first and last rows are ``p`` and ``q`` as given.
+        With ``cusps``, the cusps (motion reversals) are sample points, and
+        between them the samples are at equal arc length, so the heading change
+        between consecutive entries never exceeds the arc length over the
+        turning radius. The first and last rows are ``p`` and ``q`` as given.
         """
         self.set(self.a, p)
         self.set(self.b, q)
         d = float(self.space.distance(self.a, self.b))
         n = max(1, math.ceil(d / step - 1e-9))
         pts = np.array([p] + [self._pose(i / n) for i in range(1, n)] + [q], dtype=float)
+        if not cusps:
+            return pts, d
         # intervals whose heading change exceeds what a forward (or reverse) arc allows contain a cusp
         rho = self.radius
         dd = np.diff(pts, axis=0)
@@ -177,6 +195,21 @@ class _RSSpace:
         ts[-1] = 1.0
         pts = np.array([p] + [self._pose(t) for t in ts[1:-1]] + [q], dtype=float)
         return pts, d
+
+
+def _free_curve(rs: _RSSpace, checker: FootprintChecker, p, q, step: float) -> np.ndarray | None:
+    """The Reeds-Shepp curve p -> q sampled at ``step`` if it is free there, else None.
+
+    A coarse pass (no cusp refinement) rejects most blocked curves early.
+    """
+    if step < COARSE_STEP and not checker.free(rs.sample(p, q, COARSE_STEP, cusps=False)[0]).all():
+        return None
+    pts = rs.sample(p, q, step)[0]
+    return pts if checker.free(pts).all() else None
+
+
+def _curve_free(rs: _RSSpace, checker: FootprintChecker, p, q, step: float) -> bool:
+    return _free_curve(rs, checker, p, q, step) is not None
 
 
 def _chain(rs: _RSSpace, waypoints: np.ndarray, step: float) -> np.ndarray:
@@ -251,8 +284,8 @@ def plan_drive(
         path = np.vstack([p0, p1])
         return DrivePath(path=path, length=0.0, method="direct", waypoints=path.copy())
     # 1. direct Reeds-Shepp curve
-    path, _ = rs.sample(p0, p1, step)
-    if checker.free(path).all():
+    path = _free_curve(rs, checker, p0, p1, step)
+    if path is not None:
         return _finish(path, np.vstack([p0, p1]), "direct")
     # 2. follow a guide path on the clearance grid, repairing blocked pieces with RRT-Connect
     ctx = _SearchContext(rs, checker, r, bounds, seed, max_iterations, resolution, time_limit)
@@ -344,7 +377,7 @@ def _guided(ctx: _SearchContext, p0: np.ndarray, p1: np.ndarray, step: float) ->
     best = None
     for reverse in (False, True):
         wp = _guide_waypoints(poly, p0, p1, spacing=max(1.5, 2.0 * ctx.radius), reverse=reverse)
-        ok = [bool(checker.free(rs.sample(wp[i], wp[i + 1], step)[0]).all()) for i in range(len(wp) - 1)]
+        ok = [_curve_free(rs, checker, wp[i], wp[i + 1], step) for i in range(len(wp) - 1)]
         key = (ok.count(False), _chain_length(rs, wp))
         if best is None or key < best[0]:
             best = (key, wp, ok)
@@ -459,7 +492,7 @@ def _shortcut(
     """
 
     def free(i: int, j: int) -> bool:
-        return bool(checker.free(rs.sample(dense[i], dense[j], step)[0]).all())
+        return _curve_free(rs, checker, dense[i], dense[j], step)
 
     best = waypoints
     best_len = _chain_length(rs, best)

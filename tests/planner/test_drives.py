@@ -154,3 +154,36 @@ def test_small_turning_radius_spacing():
 def test_leg_seed_positive_and_distinct():
     seeds = {leg_seed(s, i) for s in range(5) for i in range(200)}
     assert len(seeds) == 1000 and min(seeds) > 0 and max(seeds) < 2**31
+
+
+def test_random_legs_in_a_cluttered_field():
+    rng = np.random.default_rng(11)
+    panels = []
+    for i in range(12):
+        c = rng.uniform([-8.0, -8.0, 0.0], [13.0, 8.0, 0.0])
+        c[2] = 0.8
+        panels.append(
+            Panel(
+                id=f"P{i}",
+                center=c,
+                width=rng.uniform(1.5, 3.5),
+                height=1.2,
+                azimuth=rng.uniform(-math.pi, math.pi),
+                tilt=math.radians(30),
+            )
+        )
+    scn = _scenario(keep_out=[WALL], panels=panels)
+    chk = FootprintChecker(scn)
+    (xmin, xmax), (ymin, ymax) = scn.site.bounds
+    poses = rng.uniform([xmin, ymin, -math.pi], [xmax, ymax, math.pi], size=(400, 3))
+    poses = poses[chk.free(poses)]
+    methods = []
+    for k in range(10):
+        p0, p1 = poses[2 * k], poses[2 * k + 1]
+        try:
+            drive = plan_drive(p0, p1, chk, scn.robot, scn.site.bounds, seed=leg_seed(1, k))
+        except DriveError:
+            continue  # a pose squeezed between obstacles may be unreachable; the rest must be right
+        methods.append(drive.method)
+        _check_leg(scn, p0, p1, drive)
+    assert len(methods) >= 8 and "search" in methods and "direct" in methods
