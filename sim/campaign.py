@@ -94,6 +94,7 @@ class RunSpec:
     params: dict  # campaign parameter values
     perturbation: dict  # PlantPerturbation.to_dict()
     max_strokes: int | None = None
+    outdir: str | None = None  # per-run output directory (metrics.json, log.npz, plots), or None
 
 
 def _metrics_subset(metrics: dict) -> dict:
@@ -103,6 +104,41 @@ def _metrics_subset(metrics: dict) -> dict:
     if out["min_stability_margin"] is None:
         out["min_stability_margin"] = _jsonable(_margin_from_strokes(strokes))
     return out
+
+
+def wheel_load_margin(loads: np.ndarray, wheelbase: float, track: float) -> np.ndarray:
+    r"""Centre-of-pressure margin [m] of the ground reaction from four wheel loads.
+
+    Wheels ``(fl, fr, rl, rr)`` at ``(±wheelbase/2, ±track/2)`` in the base frame (``x``
+    forward, ``y`` left): ``c = Σ F_i p_i / Σ F_i`` and the margin is the signed distance
+    from ``c`` to the nearest edge of the support rectangle,
+    ``min(wheelbase/2 − |c_x|, track/2 − |c_y|)`` (0 when a pair of wheels is unloaded;
+    ``nan`` when no wheel carries load).
+
+    Args:
+        loads: ``(..., 4)`` wheel normal forces [N].
+    """
+    f = np.asarray(loads, dtype=float)
+    total = f.sum(axis=-1)
+    hx, hy = 0.5 * wheelbase, 0.5 * track
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cx = hx * (f[..., 0] + f[..., 1] - f[..., 2] - f[..., 3]) / total
+        cy = hy * (f[..., 0] - f[..., 1] + f[..., 2] - f[..., 3]) / total
+        m = np.minimum(hx - np.abs(cx), hy - np.abs(cy))
+    return np.where(total > 0, m, np.nan)
+
+
+def _margin_from_log(outdir: str, robot: dict) -> float | None:
+    """Smallest wheel-load CoP margin over a run's ``log.npz`` (``None`` without the log)."""
+    path = Path(outdir) / "log.npz"
+    if not path.exists():
+        return None
+    with np.load(path) as log:
+        if "wheel_loads" not in log:
+            return None
+        m = wheel_load_margin(log["wheel_loads"], float(robot["wheelbase"]), float(robot["track"]))
+    m = m[np.isfinite(m)]
+    return float(m.min()) if m.size else None
 
 
 def _margin_from_strokes(strokes) -> float | None:
@@ -174,14 +210,20 @@ def execute_run(spec: RunSpec, plan: dict, scenario, run_fn: RunFn | None = None
         "error": None,
     }
     try:
+        extra = {"outdir": spec.outdir} if spec.outdir else {}
         metrics = fn(
             plan,
             scenario,
             seed=spec.seed,
             perturbation=PlantPerturbation.from_dict(spec.perturbation),
             max_strokes=spec.max_strokes,
+            **extra,
         )
         record["metrics"] = _metrics_subset(metrics)
+        m = record["metrics"]
+        if m["min_stability_margin"] is None and spec.outdir:
+            m["min_stability_margin"] = _jsonable(_margin_from_log(spec.outdir, plan["robot"]))
+            m["min_stability_margin_source"] = "wheel loads (log.npz)"
         if spec.index < 0:  # the reference run also keeps its contact intervals
             record["contact_windows"] = contact_windows(metrics)
     except Exception as exc:  # noqa: BLE001 - a failing run is a result, not a crash
@@ -242,78 +284,98 @@ def _terminate_pool(ex) -> None:
         p.terminate()
 
 
-def _pool_map(
-    specs: list[RunSpec], plan: dict, scenario, run_fn: RunFn | None, workers: int
-) -> Iterator[dict]:
-    """Run ``specs`` on a spawn-context process pool and yield records as they finish.
-
-    A worker that dies (a crash in native code, not a Python exception) breaks the pool:
-    the runs that had not finished are then run one at a time on a single worker, so the
-    run that kills its process is identified and recorded with a ``WorkerCrash`` error.
-    """
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from concurrent.futures.process import BrokenProcessPool
-
-    ctx = multiprocessing.get_context("spawn")  # MuJoCo/OMPL objects are not fork-safe
-
-    def make(n: int) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(
-            n, mp_context=ctx, initializer=_init_worker, initargs=(plan, scenario, run_fn)
-        )
-
-    done: set[int] = set()
-    broken = False
-    ex = make(max(1, min(workers, len(specs))))
-    try:
-        futures = {ex.submit(_pool_task, s): s for s in specs}
-        for f in as_completed(futures):
-            try:
-                rec = f.result()
-            except BrokenProcessPool:
-                broken = True
-                continue
-            done.add(futures[f].index)
-            yield rec
-        ex.shutdown(wait=True)
-    except BaseException:
-        _terminate_pool(ex)
-        ex.shutdown(wait=False, cancel_futures=True)
-        raise
-    if not broken:
-        return
-    ex = None
-    try:
-        for s in (s for s in specs if s.index not in done):
-            ex = ex or make(1)
-            try:
-                rec = ex.submit(_pool_task, s).result()
-            except BrokenProcessPool:
-                rec = _crash_record(s, plan)
-                ex.shutdown(wait=False)
-                ex = None
-            yield rec
-        if ex is not None:
-            ex.shutdown(wait=True)
-    except BaseException:
-        if ex is not None:
-            _terminate_pool(ex)
-            ex.shutdown(wait=False, cancel_futures=True)
-        raise
-
-
-def _crash_record(spec: RunSpec, plan: dict) -> dict:
+def _crash_record(spec: RunSpec, plan: dict, error: str | None = None) -> dict:
     rec = {
         "index": spec.index,
         "seed": spec.seed,
         "params": spec.params,
         "perturbation": spec.perturbation,
         "metrics": None,
-        "error": "WorkerCrash: the worker process died during this run (a crash in native code?)",
+        "error": error or "WorkerCrash: the worker process died during this run (a crash in native code?)",
     }
     rec["success"], rec["failures"] = judge(None, float(plan["mission"]["force_limit"]))
     rec["wall_seconds"] = None
     return rec
+
+
+class PoolBackend:
+    """A spawn-context process pool (MuJoCo and OMPL objects are not fork-safe), kept for a campaign.
+
+    Each worker receives the plan, the scenario and the run function once (initializer).
+    A worker that dies (a crash in native code, not a Python exception) breaks the pool:
+    the runs that had not finished are then run one at a time on a single worker, so the
+    run that kills its process is identified and recorded with a ``WorkerCrash`` error.
+    """
+
+    name = "pool"
+
+    def __init__(self, plan: dict, scenario, run_fn: RunFn | None, workers: int):
+        import multiprocessing
+
+        self.plan, self.scenario, self.run_fn, self.workers = plan, scenario, run_fn, workers
+        self.ctx = multiprocessing.get_context("spawn")
+        self.ex = None
+
+    def _make(self, n: int):
+        from concurrent.futures import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(
+            n, mp_context=self.ctx, initializer=_init_worker, initargs=(self.plan, self.scenario, self.run_fn)
+        )
+
+    def map(self, specs: list[RunSpec]) -> Iterator[dict]:
+        """Run ``specs`` and yield their records as they finish."""
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        done: set[int] = set()
+        broken = False
+        if self.ex is None:
+            self.ex = self._make(self.workers)
+        try:
+            futures = {self.ex.submit(_pool_task, s): s for s in specs}
+            for f in as_completed(futures):
+                try:
+                    rec = f.result()
+                except BrokenProcessPool:
+                    broken = True
+                    continue
+                done.add(futures[f].index)
+                yield rec
+        except BaseException:
+            self.terminate()
+            raise
+        if not broken:
+            return
+        self.ex.shutdown(wait=False)
+        self.ex = None
+        try:
+            for s in (s for s in specs if s.index not in done):
+                self.ex = self.ex or self._make(1)
+                try:
+                    rec = self.ex.submit(_pool_task, s).result()
+                except BrokenProcessPool:
+                    rec = _crash_record(s, self.plan)
+                    self.ex.shutdown(wait=False)
+                    self.ex = None
+                yield rec
+        except BaseException:
+            self.terminate()
+            raise
+        if self.ex is not None:  # back to the full pool for later calls
+            self.ex.shutdown(wait=True)
+            self.ex = None
+
+    def terminate(self) -> None:
+        if self.ex is not None:
+            _terminate_pool(self.ex)
+            self.ex.shutdown(wait=False, cancel_futures=True)
+            self.ex = None
+
+    def close(self) -> None:
+        if self.ex is not None:
+            self.ex.shutdown(wait=True)
+            self.ex = None
 
 
 def _import_ray():
@@ -326,44 +388,63 @@ def _import_ray():
     return ray
 
 
-def _ray_map(
-    specs: list[RunSpec], plan: dict, scenario, run_fn: RunFn | None, workers: int | None, address: str
-) -> Iterator[dict]:
-    """Run ``specs`` as Ray tasks (``address`` ``local`` starts a local instance) and yield records."""
-    ray = _import_ray()
-    started = False
-    if not ray.is_initialized():
-        if address == "local":
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
-        else:
-            ray.init(address=address, log_to_driver=False, logging_level="ERROR")
-        started = True
-    remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
-    inflight: dict = {}
-    try:
-        plan_ref, scen_ref = ray.put(plan), ray.put(scenario)
-        limit = workers or len(specs)
+class RayBackend:
+    """Ray tasks (one CPU each); ``address`` ``local`` starts a local instance, otherwise connects.
+
+    The plan and scenario go to the object store once. On a remote cluster every node needs
+    lunarsweep installed (the same version).
+    """
+
+    def __init__(self, plan: dict, scenario, run_fn: RunFn | None, workers: int | None, address: str):
+        self.ray = ray = _import_ray()
+        self.plan, self.run_fn, self.workers, self.address = plan, run_fn, workers, address
+        self.name = f"ray:{address}"
+        self.started = False
+        if not ray.is_initialized():
+            if address == "local":
+                ray.init(
+                    num_cpus=workers, include_dashboard=False, log_to_driver=False, logging_level="ERROR"
+                )
+            else:
+                ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+            self.started = True
+        self.remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+        self.plan_ref, self.scen_ref = ray.put(plan), ray.put(scenario)
+        self.inflight: dict = {}
+
+    def map(self, specs: list[RunSpec]) -> Iterator[dict]:
+        """Run ``specs`` (at most ``workers`` at a time) and yield their records as they finish."""
+        ray = self.ray
+        limit = self.workers or len(specs)
         queue = list(specs)
-        while queue or inflight:
-            while queue and len(inflight) < limit:
-                s = queue.pop(0)
-                inflight[remote.remote(s, plan_ref, scen_ref, run_fn)] = s
-            ready, _ = ray.wait(list(inflight), num_returns=1)
-            for ref in ready:
-                s = inflight.pop(ref)
-                try:
-                    rec = ray.get(ref)
-                except ray.exceptions.RayError as exc:  # the task's worker died
-                    rec = _crash_record(s, plan)
-                    rec["error"] = f"WorkerCrash: {type(exc).__name__}: {str(exc).splitlines()[0][:300]}"
-                yield rec
-    except BaseException:
-        for ref in inflight:
-            ray.cancel(ref, force=True)
-        raise
-    finally:
-        if started:
-            ray.shutdown()
+        try:
+            while queue or self.inflight:
+                while queue and len(self.inflight) < limit:
+                    s = queue.pop(0)
+                    self.inflight[self.remote.remote(s, self.plan_ref, self.scen_ref, self.run_fn)] = s
+                ready, _ = ray.wait(list(self.inflight), num_returns=1)
+                for ref in ready:
+                    s = self.inflight.pop(ref)
+                    try:
+                        rec = ray.get(ref)
+                    except ray.exceptions.RayError as exc:  # the task's worker died
+                        msg = str(exc).splitlines()[0][:300] if str(exc) else ""
+                        rec = _crash_record(s, self.plan, f"WorkerCrash: {type(exc).__name__}: {msg}")
+                    yield rec
+        except BaseException:
+            self.terminate()
+            raise
+
+    def terminate(self) -> None:
+        for ref in self.inflight:
+            self.ray.cancel(ref, force=True)
+        self.inflight = {}
+        self.close()
+
+    def close(self) -> None:
+        if self.started:
+            self.ray.shutdown()
+            self.started = False
 
 
 # --------------------------------------------------------------------------- records file
@@ -600,7 +681,12 @@ def plot_summary(summary: dict, records: list[dict], path: str | Path) -> None:
                 ax.axvline(summary["criteria"]["max_force_at_most"], color="tab:red", lw=1.5, label="limit")
         else:
             ax.text(
-                0.5, 0.5, "not reported by the simulator", ha="center", va="center", transform=ax.transAxes
+                0.5,
+                0.5,
+                "not reported by the simulator\n(--keep-runs takes it from the wheel loads)",
+                ha="center",
+                va="center",
+                transform=ax.transAxes,
             )
             ax.set_title(label, fontsize=9)
         ax.set_xlabel(label)
@@ -617,8 +703,13 @@ def plot_summary(summary: dict, records: list[dict], path: str | Path) -> None:
     ax.set_xlim(-1, 1)
     ax.axvline(0, color="k", lw=0.8)
     ax.invert_yaxis()
-    ax.legend(fontsize=8, loc="lower right")
-    ax.set_title("correlation with failure / RMS force error", fontsize=9)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=1, frameon=False)
+    title = "correlation with failure / RMS force error"
+    if all(corr[k]["failure_r"] is None for k in names):
+        title += "\n(no failure correlation: every run " + (
+            "succeeded)" if summary["success"]["count"] == summary["recorded"] else "failed)"
+        )
+    ax.set_title(title, fontsize=9)
     succ = summary["success"]
     rate = "n/a" if succ["rate"] is None else f"{100 * succ['rate']:.1f} %"
     fig.suptitle(
@@ -758,9 +849,17 @@ def _windows(campaign: Campaign, reference: dict) -> list[tuple[float, float]]:
 
 
 def run_specs(
-    campaign: Campaign, plan: dict, indices: Iterable[int], reference: dict | None
+    campaign: Campaign,
+    plan: dict,
+    indices: Iterable[int],
+    reference: dict | None,
+    runs_dir: str | Path | None = None,
 ) -> list[RunSpec]:
-    """The inputs of the given runs (pure function of the campaign, the plan and the reference run)."""
+    """The inputs of the given runs (pure function of the campaign, the plan and the reference run).
+
+    Args:
+        runs_dir: when given, run ``i`` writes the simulator's outputs to ``runs_dir/iiii``.
+    """
     windows = _windows(campaign, reference or {})
     robot = plan["robot"]
     specs = []
@@ -768,17 +867,18 @@ def run_specs(
         params = sample_parameters(campaign, i)
         drops = sample_dropouts(campaign, i, windows)
         pert = make_perturbation(params, drops, robot).to_dict()
-        specs.append(RunSpec(i, run_seed(campaign.seed, i), params, pert, campaign.max_strokes))
+        sub = str(Path(runs_dir) / f"{i:04d}") if runs_dir is not None else None
+        specs.append(RunSpec(i, run_seed(campaign.seed, i), params, pert, campaign.max_strokes, sub))
     return specs
 
 
-def reference_spec(campaign: Campaign) -> RunSpec:
+def reference_spec(campaign: Campaign, runs_dir: str | Path | None = None) -> RunSpec:
     """The nominal reference run (index -1): nominal plant, seed ``run_seed(seed, 2**31)``."""
     from sim.perturb import PlantPerturbation
 
-    return RunSpec(
-        -1, run_seed(campaign.seed, 2**31), {}, PlantPerturbation().to_dict(), campaign.max_strokes
-    )
+    sub = str(Path(runs_dir) / "nominal") if runs_dir is not None else None
+    nominal = PlantPerturbation().to_dict()
+    return RunSpec(-1, run_seed(campaign.seed, 2**31), {}, nominal, campaign.max_strokes, sub)
 
 
 def run_campaign(
@@ -793,6 +893,7 @@ def run_campaign(
     resume: bool = False,
     run_fn: RunFn | None = None,
     progress: bool = True,
+    keep_runs: bool = False,
 ) -> CampaignResult:
     """Run (or finish) a campaign and write ``campaign.json``, ``runs.jsonl``, ``summary.json/png``.
 
@@ -811,6 +912,10 @@ def run_campaign(
             max_strokes) -> metrics``; default :func:`sim.runner.simulate_plan`. For the
             local pool it must be picklable (a module-level function).
         progress: draw a progress bar on stderr.
+        keep_runs: write each run's simulator outputs (``metrics.json``, ``log.npz``,
+            plots) to ``outdir/runs/iiii/`` (``runs/nominal/`` for the reference run); the
+            minimum stability margin is then taken from the logged wheel loads when the
+            simulator does not report one. Slower (plots per run).
 
     Raises:
         CampaignError: ``outdir`` holds another campaign, or holds runs and ``resume`` is off.
@@ -826,6 +931,7 @@ def run_campaign(
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     state_path, runs_path = out / "campaign.json", out / "runs.jsonl"
+    runs_dir = (out / "runs").resolve() if keep_runs else None
     want = _state(campaign, plan)
     existing: list[dict] = []
     if resume and state_path.exists():
@@ -851,32 +957,40 @@ def run_campaign(
     have_idx = {r["index"] for r in existing}
     todo = [i for i in range(runs) if i not in have_idx]
 
-    def mapper(specs: list[RunSpec]) -> Iterator[dict]:
-        if ray_address is not None:
-            return _ray_map(specs, plan, scenario, run_fn, workers, ray_address)
-        return _pool_map(specs, plan, scenario, run_fn, workers)
-
     bar = None
     t0 = time.monotonic()
     new = 0
+    backend = None
+    blas = _single_threaded_blas().__enter__()  # before any worker starts
     try:
+        if reference is None or todo:
+            backend = (
+                PoolBackend(plan, scenario, run_fn, workers)
+                if ray_address is None
+                else RayBackend(plan, scenario, run_fn, workers, ray_address)
+            )
         if reference is None:
             if progress:
                 sys.stderr.write("campaign: nominal reference run ...\n")
-            reference = next(iter(mapper([reference_spec(campaign)])))
+            (reference,) = list(backend.map([reference_spec(campaign, runs_dir)]))
             _write_json(state_path, want | {"reference": reference})
         if todo:
-            specs = run_specs(campaign, plan, todo, reference)
+            specs = run_specs(campaign, plan, todo, reference, runs_dir)
             bar = ProgressBar(runs, runs - len(todo)) if progress else None
-            with _single_threaded_blas(), open(runs_path, "a", encoding="utf-8") as f:
-                for rec in mapper(specs):
+            with open(runs_path, "a", encoding="utf-8") as f:
+                for rec in backend.map(specs):
                     f.write(json.dumps(rec, allow_nan=False, default=_jsonable) + "\n")
                     f.flush()
                     existing.append(rec)
                     new += 1
                     if bar:
                         bar.update(rec)
+        if backend is not None:
+            backend.close()
     finally:
+        blas.__exit__()
+        if backend is not None:
+            backend.terminate()  # no-op after close()
         if bar:
             bar.close()
         if reference is not None:
@@ -907,7 +1021,7 @@ class _single_threaded_blas:
             os.environ.setdefault(k, "1")
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc) -> bool:
         for k, v in self.saved.items():
             if v is None:
                 os.environ.pop(k, None)
@@ -988,6 +1102,7 @@ def campaign_command(
     resume: bool = False,
     scenario_path: str | None = None,
     max_strokes: int | None = None,
+    keep_runs: bool = False,
     run_fn: RunFn | None = None,
 ) -> int:
     """``lunarsweep campaign``: run a Monte Carlo campaign of a plan; print a one-line result.
@@ -1027,6 +1142,7 @@ def campaign_command(
             ray_address=ray_address,
             resume=resume,
             run_fn=run_fn,
+            keep_runs=keep_runs,
         )
     except KeyboardInterrupt:
         print(

@@ -93,7 +93,19 @@ def standin_run(plan, scenario, *, seed, perturbation, max_strokes=None):
         "mission_time": 100.0 + 10.0 * rng.random(),
         "sim_seconds": 100.0,
         "wall_seconds": time.perf_counter(),  # differs between reruns: must not leak into results
-        "strokes": [{"t_contact": 10.0, "t_liftoff": 20.0}, {"t_contact": 40.0, "t_liftoff": 45.0}],
+        "strokes": [
+            {
+                "events": [
+                    {"t": 1.0, "event": "deploy"},
+                    {"t": 10.0, "event": "settle"},
+                    {"t": 12.0, "event": "approach"},
+                    {"t": 12.5, "event": "settle"},
+                    {"t": 20.0, "event": "liftoff"},
+                    {"t": 21.0, "event": "done"},
+                ]
+            },
+            {"events": [{"t": 40.0, "event": "settle"}, {"t": 45.0, "event": "retract"}]},
+        ],
     }
 
 
@@ -511,30 +523,19 @@ def test_campaign_command_reports_bad_input_with_exit_2(tmp_path, capsys, monkey
 # --------------------------------------------------------------------------- the real simulator
 
 
-def _simulator_or_skip():
-    """The real plan pipeline and simulator, or a skip that says what is missing."""
+@pytest.fixture(scope="module")
+def tiny_plan(tmp_path_factory):
+    """``plan.json`` + ``scenario.yaml`` of the one-stroke scenario, and its 8-run pool campaign."""
     try:
-        from planner.plan import plan_scenario, write_plan  # noqa: F401
+        from planner.plan import plan_scenario, write_plan
         from sim.runner import simulate_plan  # noqa: F401
     except ImportError as exc:
-        pytest.skip(f"real-simulator campaign test: the plan pipeline or simulator is missing ({exc})")
+        pytest.skip(f"real-simulator campaign test: the plan pipeline or the simulator is missing ({exc})")
     from planner.scenario import load_scenario
 
     scenario = load_scenario(TINY)
-    plan = plan_scenario(scenario, 0)
-    try:
-        simulate_plan(plan, scenario, seed=0, max_strokes=1)
-    except NotImplementedError as exc:
-        pytest.skip(f"real-simulator campaign test: sim.runner.simulate_plan is not implemented yet ({exc})")
-    return plan, scenario, write_plan
-
-
-@pytest.fixture(scope="module")
-def tiny_plan(tmp_path_factory):
-    """``plan.json`` + ``scenario.yaml`` of the tiny one-stroke scenario, and the pool campaign's result."""
-    plan, scenario, write_plan = _simulator_or_skip()
     d = tmp_path_factory.mktemp("tiny")
-    write_plan(plan, scenario, d)
+    write_plan(plan_scenario(scenario, 0), scenario, d)
     camp = tmp_path_factory.mktemp("campaign") / "small.yaml"
     camp.write_text(SMALL)
     out = tmp_path_factory.mktemp("pool")
@@ -554,11 +555,17 @@ def test_real_campaign_on_the_pool_is_reproducible_and_resumable(tiny_plan, tmp_
         assert m["strokes"] == 1 and m["rms_force_error"] >= 0 and m["max_force"] > 0
     # the perturbations reached the plant: different runs give different force errors
     assert len({r["metrics"]["rms_force_error"] for r in recs}) == 8
+    state = json.loads((pool / "campaign.json").read_text())
+    windows = state["reference"]["contact_windows"]
+    assert windows, "the nominal run reports when the pad was in contact"
+    drops = [r["perturbation"]["force_dropouts"] for r in recs if r["perturbation"]["force_dropouts"]]
+    assert drops and all(any(a <= d[0][0] < b for a, b in windows) for d in drops)
 
-    # an interrupted campaign (SIGINT to the command while runs are in flight) ...
+    # the same campaign again, interrupted (SIGINT to the command while runs are in flight) ...
     out = tmp_path / "interrupted"
-    code = (
-        "import sys; from sim.campaign import campaign_command; "
+    code = (  # SIGINT as from a terminal, even when this test runs with SIGINT ignored (background job)
+        "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        "from sim.campaign import campaign_command; "
         f"sys.exit(campaign_command({str(tiny_plan['plan'])!r}, {str(out)!r}, "
         f"campaign_file={str(tiny_plan['campaign'])!r}, workers=2))"
     )
@@ -577,7 +584,8 @@ def test_real_campaign_on_the_pool_is_reproducible_and_resumable(tiny_plan, tmp_
         assert "rerun with --resume" in err and n_before < 8
     else:  # every run finished before the signal landed
         assert proc.returncode == 0, err
-    # ... resumed: only the missing runs are executed, and the result is the uninterrupted one
+    # ... and resumed: only the missing runs are executed; every record (those before the
+    # interruption and those after) and the summary equal the first campaign's
     rc = cp.campaign_command(
         str(tiny_plan["plan"]), str(out), campaign_file=str(tiny_plan["campaign"]), workers=2, resume=True
     )
@@ -587,17 +595,6 @@ def test_real_campaign_on_the_pool_is_reproducible_and_resumable(tiny_plan, tmp_
     assert sorted(r["index"] for r in again) == list(range(8))
     assert {r["index"]: _stable(r) for r in again} == {r["index"]: _stable(r) for r in recs}
     assert _summary(out) == _summary(pool)
-
-
-def test_real_campaign_rerun_with_the_same_seed_is_identical(tiny_plan, tmp_path):
-    out = tmp_path / "rerun"
-    rc = cp.campaign_command(
-        str(tiny_plan["plan"]), str(out), campaign_file=str(tiny_plan["campaign"]), workers=1
-    )
-    assert rc == 0
-    recs = {r["index"]: _stable(r) for r in _lines(tiny_plan["pool"] / "runs.jsonl")}
-    assert {r["index"]: _stable(r) for r in _lines(out / "runs.jsonl")} == recs
-    assert _summary(out) == _summary(tiny_plan["pool"])
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason=RAY_SKIP)

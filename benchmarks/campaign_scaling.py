@@ -1,0 +1,92 @@
+"""Wall time of a Monte Carlo campaign for 1, 2 and 8 runs on the local process pool.
+
+Each campaign is the test campaign of ``tests/sim/test_campaign.py`` (nine varied plant
+parameters, a 50 % chance of a 100 ms force dropout) on the one-stroke plan of
+``tests/sim/scenarios/campaign_tiny.yaml``, by default. The nominal reference run that
+every campaign starts with is made once up front (its time is printed) and shared, so
+the figures are the pool start-up plus the runs themselves. ``speedup`` is
+``8 * T(1) / T(8)``: how much faster 8 runs go than 8 one-run campaigns one after the
+other (at most the number of cores, less the pool start-up).
+
+Run: ``python benchmarks/campaign_scaling.py [--scenario FILE] [--max-strokes K] [--workers W]``.
+The last line is ``campaign_scaling runs=8 seconds=S speedup=X``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from planner.plan import plan_scenario  # noqa: E402
+from planner.scenario import load_scenario  # noqa: E402
+from sim.campaign import run_campaign  # noqa: E402
+from sim.campaign_spec import parse_campaign  # noqa: E402
+
+CAMPAIGN = """\
+format: lunarsweep.campaign/1
+seed: 11
+runs: 8
+parameters:
+  pitch_stiffness_scale: {dist: uniform, low: 0.5, high: 1.5}
+  yaw_stiffness_scale: {dist: uniform, low: 0.5, high: 1.5}
+  pad_friction_static: {dist: uniform, low: 0.4, high: 0.8}
+  dust_friction_scale: {dist: uniform, low: 0.8, high: 1.5}
+  force_noise_scale: {dist: loguniform, low: 0.5, high: 2.0}
+  vision_latency: {dist: uniform, low: 0.03, high: 0.15}
+  gravity: {dist: normal, mean: 1.62, std: 0.01, low: 1.59, high: 1.65}
+faults:
+  force_dropout: {probability: 0.5, duration: 0.1, window: contact}
+"""
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default=str(ROOT / "tests/sim/scenarios/campaign_tiny.yaml"))
+    ap.add_argument("--max-strokes", type=int, default=1)
+    ap.add_argument("--workers", type=int, default=None, help="pool size (default os.cpu_count())")
+    args = ap.parse_args()
+    workers = args.workers or os.cpu_count() or 1
+    scenario = load_scenario(args.scenario)
+    plan = plan_scenario(scenario, 0)
+    campaign = parse_campaign(CAMPAIGN, "<benchmark>").replace(max_strokes=args.max_strokes)
+    print(
+        f"campaign_scaling: {Path(args.scenario).name}, {len(plan['strokes'])} planned stroke(s), "
+        f"max_strokes {args.max_strokes}, workers {workers}, cpu_count {os.cpu_count()}",
+        file=sys.stderr,
+    )
+    tmp = Path(tempfile.mkdtemp(prefix="campaign_scaling_"))
+    try:
+        t0 = time.perf_counter()
+        run_campaign(plan, scenario, campaign, tmp / "ref", runs=1, workers=1, progress=False)
+        print(f"reference run + 1 run, one worker: {time.perf_counter() - t0:.2f} s")
+        times = {}
+        for n in (1, 2, 8):
+            d = tmp / f"runs{n}"
+            d.mkdir()
+            shutil.copy(tmp / "ref" / "campaign.json", d / "campaign.json")  # share the reference run
+            t0 = time.perf_counter()
+            res = run_campaign(
+                plan, scenario, campaign, d, runs=n, workers=workers, resume=True, progress=False
+            )
+            times[n] = time.perf_counter() - t0
+            rw = res.summary["timing"]["run_wall_seconds"]
+            print(
+                f"runs={n} seconds={times[n]:.2f} per_run_mean={rw['mean']:.2f} s "
+                f"success={res.summary['success']['count']}/{n} errors={res.summary['errors']}"
+            )
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    speedup = 8.0 * times[1] / times[8]
+    print(f"campaign_scaling runs=8 seconds={times[8]:.2f} speedup={speedup:.2f}")
+
+
+if __name__ == "__main__":
+    main()
