@@ -15,7 +15,10 @@ with :class:`planner.collision.FootprintChecker` deciding what is free:
    stopped on the first exact solution or after ``max_iterations``; OMPL's
    ``reduceVertices`` with a fixed step count) in a box around it, then in
    the whole site;
-3. with no guide path at all (the goal is walled in on the grid),
+   Before that, a complete clearance grid (:func:`planner.geodesic.connected`)
+   proves some legs impossible (the goal is walled in): those raise
+   :class:`DriveError` at once;
+3. with no guide path at all (a passage too narrow for the guide grid),
    RRT-Connect over the whole site decides, and raises :class:`DriveError`
    when it finds nothing;
 4. a deterministic shortcut replaces runs of waypoints by single
@@ -288,6 +291,15 @@ def plan_drive(
     if path is not None:
         return _finish(path, np.vstack([p0, p1]), "direct")
     # 2. follow a guide path on the clearance grid, repairing blocked pieces with RRT-Connect
+    from planner.geodesic import connected
+
+    if not connected(checker, p0, p1):
+        raise DriveError(
+            f"no drive can reach (x={p1[0]:.2f} m, y={p1[1]:.2f} m) from (x={p0[0]:.2f} m, y={p0[1]:.2f} m): "
+            "the two poses are in regions separated by obstacles or the bounds that the rover "
+            f"(footprint {2 * checker.half_length:.2f} m x {2 * checker.half_width:.2f} m) cannot pass; "
+            "widen the gap or move the pose"
+        )
     ctx = _SearchContext(rs, checker, r, bounds, seed, max_iterations, resolution, time_limit)
     waypoints = _guided(ctx, p0, p1, step)
     if waypoints is None:

@@ -36,6 +36,12 @@ class GeodesicGrid:
             footprint diagonal plus 0.3 m).
         penalty: cost factor at zero extra clearance: a move costs
             ``length * (1 + penalty * max(0, preferred - c) / preferred)``.
+        slack: a cell is open when its clearance is at least the footprint's
+            inscribed radius minus ``slack`` [m] (default a quarter cell). With
+            ``slack >= resolution / sqrt(2)`` the grid is *complete*: the cells
+            that any continuous motion of free poses passes through are open
+            (clearance is 1-Lipschitz), so two poses in different components
+            cannot be joined by any drive.
     """
 
     def __init__(
@@ -44,6 +50,7 @@ class GeodesicGrid:
         resolution: float = 0.5,
         preferred: float | None = None,
         penalty: float = 3.0,
+        slack: float | None = None,
     ) -> None:
         self.res = float(resolution)  # [m]
         (xmin, xmax), (ymin, ymax) = checker.bounds
@@ -66,9 +73,11 @@ class GeodesicGrid:
             np.minimum.at(d_obs, qi, dist)
             clear = np.minimum(clear, d_obs)
         self.clearance = clear  # [m] per cell centre
-        self.required = checker.half_width  # [m]
-        # lenient by a quarter cell: the grid only guides, the footprint check decides
-        self.open = clear >= self.required - 0.25 * self.res
+        # inscribed radius of the (margin-grown) footprint: every free pose keeps this disc clear
+        self.required = min(checker.half_width, checker.half_length)  # [m]
+        self.slack = 0.25 * self.res if slack is None else float(slack)  # [m]
+        self.open = clear >= self.required - self.slack
+        self._labels: np.ndarray | None = None
         pref = (
             math.hypot(checker.half_length, checker.half_width) + 0.3
             if preferred is None
@@ -112,6 +121,17 @@ class GeodesicGrid:
         best = int(np.argmin(d))
         return int(cand[best]) if d[best] <= search else -1
 
+    def component(self, xy) -> int:
+        """Connected-component label of the open cell containing ``xy`` (-1 if that cell is closed)."""
+        if self._labels is None:
+            from scipy.sparse.csgraph import connected_components
+
+            _, labels = connected_components(self.graph, directed=False)
+            self._labels = np.where(self.open, labels, -1)
+        ix = min(self.nx - 1, max(0, int((float(xy[0]) - self.x0) // self.res)))
+        iy = min(self.ny - 1, max(0, int((float(xy[1]) - self.y0) // self.res)))
+        return int(self._labels[ix * self.ny + iy])
+
     def distances(self, source_xy, targets_xy, limit: float = np.inf) -> np.ndarray:
         """Grid distances [m] from ``source_xy`` to ``targets_xy`` (inf: unreachable or beyond ``limit``).
 
@@ -146,10 +166,24 @@ class GeodesicGrid:
         return np.vstack([np.asarray(a_xy[:2], dtype=float), cells, np.asarray(b_xy[:2], dtype=float)])
 
 
-def geodesic_grid(checker: FootprintChecker, resolution: float = 0.5, penalty: float = 3.0) -> GeodesicGrid:
-    """The :class:`GeodesicGrid` of a checker, built once and cached on it."""
+def geodesic_grid(
+    checker: FootprintChecker, resolution: float = 0.5, penalty: float = 3.0, slack: float | None = None
+) -> GeodesicGrid:
+    """The :class:`GeodesicGrid` of a checker, built once per setting and cached on it."""
     cache = checker.__dict__.setdefault("_geodesic_grids", {})
-    key = (float(resolution), float(penalty))
+    key = (float(resolution), float(penalty), slack)
     if key not in cache:
-        cache[key] = GeodesicGrid(checker, resolution=resolution, penalty=penalty)
+        cache[key] = GeodesicGrid(checker, resolution=resolution, penalty=penalty, slack=slack)
     return cache[key]
+
+
+def connected(checker: FootprintChecker, a, b, resolution: float = 0.5) -> bool:
+    """False only when no drive can join the free poses ``a`` and ``b`` (complete grid test).
+
+    Poses that are not free may give either answer.
+    """
+    grid = geodesic_grid(
+        checker, resolution=resolution, penalty=0.0, slack=resolution / math.sqrt(2.0) + 1e-9
+    )
+    ca, cb = grid.component(a), grid.component(b)
+    return ca >= 0 and ca == cb

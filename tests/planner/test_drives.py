@@ -108,19 +108,35 @@ def test_blocked_goal_raises():
     chk = FootprintChecker(scn)
     with pytest.raises(DriveError, match="keep-out wall"):
         plan_drive((0.0, 0.0, 0.0), (2.5, 0.0, 0.0), chk, scn.robot, scn.site.bounds, seed=0)
-    # a free goal enclosed by a ring of keep-outs
-    ring = [
-        KeepOut("n", np.array([[6.0, 3.0], [11.0, 3.0], [11.0, 3.5], [6.0, 3.5]])),
-        KeepOut("s", np.array([[6.0, -3.5], [11.0, -3.5], [11.0, -3.0], [6.0, -3.0]])),
-        KeepOut("e", np.array([[10.5, -3.0], [11.0, -3.0], [11.0, 3.0], [10.5, 3.0]])),
-        KeepOut("w", np.array([[6.0, -3.0], [6.5, -3.0], [6.5, 3.0], [6.0, 3.0]])),
-    ]
-    scn = _scenario(keep_out=ring)
+
+    # a free goal enclosed by a ring of keep-outs: proven unreachable by the complete grid, at once
+    def ring(gap: float):
+        west = [[6.0, -3.0], [6.5, -3.0], [6.5, -gap / 2], [6.0, -gap / 2]]
+        west2 = [[6.0, gap / 2], [6.5, gap / 2], [6.5, 3.0], [6.0, 3.0]]
+        return [
+            KeepOut("n", np.array([[6.0, 3.0], [11.0, 3.0], [11.0, 3.5], [6.0, 3.5]])),
+            KeepOut("s", np.array([[6.0, -3.5], [11.0, -3.5], [11.0, -3.0], [6.0, -3.0]])),
+            KeepOut("e", np.array([[10.5, -3.0], [11.0, -3.0], [11.0, 3.0], [10.5, 3.0]])),
+            KeepOut("w1", np.array(west)),
+            KeepOut("w2", np.array(west2)),
+        ]
+
+    scn = _scenario(keep_out=ring(0.0))
     chk = FootprintChecker(scn)
-    with pytest.raises(DriveError, match="enclosed"):
+    with pytest.raises(DriveError, match="cannot pass"):
+        plan_drive((0.0, 0.0, 0.0), (8.5, 0.0, 0.0), chk, scn.robot, scn.site.bounds, seed=0)
+    # a 1.0 m gap: too narrow for the 1.2 m wide rover, which only the search can find out
+    scn = _scenario(keep_out=ring(1.0))
+    chk = FootprintChecker(scn)
+    with pytest.raises(DriveError, match="iteration cap"):
         plan_drive(
             (0.0, 0.0, 0.0), (8.5, 0.0, 0.0), chk, scn.robot, scn.site.bounds, seed=0, max_iterations=300
         )
+    # 2.5 m: the rover gets in
+    scn = _scenario(keep_out=ring(2.5))
+    chk = FootprintChecker(scn)
+    p0, p1 = (0.0, 0.0, 0.0), (8.5, 0.0, 0.0)
+    _check_leg(scn, p0, p1, plan_drive(p0, p1, chk, scn.robot, scn.site.bounds, seed=0))
 
 
 def test_deterministic():
