@@ -61,17 +61,7 @@ class GeodesicGrid:
         ys = ymin + (np.arange(self.ny) + 0.5) * self.res
         gx, gy = np.meshgrid(xs, ys, indexing="ij")  # (nx, ny)
         self.centres = np.stack([gx.ravel(), gy.ravel()], axis=1)  # node k = ix * ny + iy
-        m = checker.margin
-        # a free (margin-grown) footprint holds the disc of radius half_width around the base origin
-        clear = np.minimum.reduce(
-            [gx.ravel() - xmin - m, xmax - m - gx.ravel(), gy.ravel() - ymin - m, ymax - m - gy.ravel()]
-        )
-        if checker._tree is not None:
-            pts = shapely.points(self.centres)
-            (qi, _), dist = checker._tree.query_nearest(pts, return_distance=True, all_matches=False)
-            d_obs = np.full(len(pts), np.inf)
-            np.minimum.at(d_obs, qi, dist)
-            clear = np.minimum(clear, d_obs)
+        clear = _centre_clearance(checker, self.res, self.centres)
         self.clearance = clear  # [m] per cell centre
         # inscribed radius of the (margin-grown) footprint: every free pose keeps this disc clear
         self.required = min(checker.half_width, checker.half_length)  # [m]
@@ -164,6 +154,25 @@ class GeodesicGrid:
             chain.append(int(pred[chain[-1]]))
         cells = self.centres[chain[::-1]]
         return np.vstack([np.asarray(a_xy[:2], dtype=float), cells, np.asarray(b_xy[:2], dtype=float)])
+
+
+def _centre_clearance(checker: FootprintChecker, res: float, centres: np.ndarray) -> np.ndarray:
+    """Distance [m] of each cell centre to the nearest obstacle and to the (margin-shrunk) bounds; cached."""
+    cache = checker.__dict__.setdefault("_centre_clearance", {})
+    if res in cache:
+        return cache[res]
+    (xmin, xmax), (ymin, ymax) = checker.bounds
+    m = checker.margin
+    x, y = centres[:, 0], centres[:, 1]
+    clear = np.minimum.reduce([x - xmin - m, xmax - m - x, y - ymin - m, ymax - m - y])
+    if checker._tree is not None:
+        pts = shapely.points(centres)
+        (qi, _), dist = checker._tree.query_nearest(pts, return_distance=True, all_matches=False)
+        d_obs = np.full(len(pts), np.inf)
+        np.minimum.at(d_obs, qi, dist)
+        clear = np.minimum(clear, d_obs)
+    cache[res] = clear
+    return clear
 
 
 def geodesic_grid(

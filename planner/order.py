@@ -190,7 +190,6 @@ def detour_matrix(checker, nodes: np.ndarray, resolution: float = 1.0) -> np.nda
     m = len(nodes)
     cells = np.array([grid.node(p, search=3.0) for p in nodes])
     xy = nodes[:, :2]
-    euclid = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
     geo = np.full((m, m), np.inf)
     ok = np.flatnonzero(cells >= 0)
     uniq, inv = np.unique(cells[ok], return_inverse=True)
@@ -200,10 +199,14 @@ def detour_matrix(checker, nodes: np.ndarray, resolution: float = 1.0) -> np.nda
             src = ok[inv == lo + r]
             geo[np.ix_(src, ok)] = dist[r, cells[ok]][None, :]
     off = np.hypot(*(grid.centres[np.maximum(cells, 0)] - xy).T)
-    geo = geo + off[:, None] + off[None, :]
-    detour = np.clip(geo - 1.09 * euclid - 2.0 * resolution, 0.0, None)
+    geo += off[:, None]
+    geo += off[None, :]
+    for i in range(m):  # row by row: no second (M, M) temporary
+        geo[i] -= 1.09 * np.hypot(xy[i, 0] - xy[:, 0], xy[i, 1] - xy[:, 1]) + 2.0 * resolution
+    detour = geo
+    np.clip(detour, 0.0, None, out=detour)
     detour[~np.isfinite(detour)] = UNREACHABLE
-    detour = np.minimum(detour, detour.T)  # exact symmetry
+    np.minimum(detour, detour.T, out=detour)  # exact symmetry
     np.fill_diagonal(detour, 0.0)
     return detour
 
