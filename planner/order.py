@@ -140,7 +140,7 @@ def order_stances(
         return_to_start: the tour closes back at ``start_pose`` (``mission.return_to_start``).
         seed: seed of the perturbations (same inputs and seed, same order).
         k: candidate neighbours per stance.
-        kicks: number of perturbation rounds; default ``min(200, 10 N)``.
+        kicks: number of perturbation rounds; default ``min(100, 10 N)``.
         exact_max: up to this many stances the optimum is found by enumerating every order.
         checker: the scenario's :class:`planner.collision.FootprintChecker`. When given,
             the cost of a pair separated by obstacles (rows of panels, keep-outs) grows by its
@@ -164,7 +164,7 @@ def order_stances(
     tour = _Tour(_nearest_neighbour(nodes, cost, neigh, k), cost, neigh, closed=bool(return_to_start))
     tour.local_search(range(n + 1))
     rng = np.random.default_rng(seed)
-    kicks = min(200, 10 * n) if kicks is None else int(kicks)
+    kicks = min(100, 10 * n) if kicks is None else int(kicks)
     best, best_len = list(tour.t), tour.length()
     for _ in range(kicks if n >= 3 else 0):
         touched = tour.double_bridge(rng)
