@@ -123,10 +123,12 @@ def time_pink(robot, states):
 
     stab = Stability()
     limits = [ConfigurationLimit(model), VelocityLimit(model), NoSideways(), stab]
-    tip = FrameTask("pad", position_cost=1.0, orientation_cost=0.0)
-    base = FrameTask("base", position_cost=1.0, orientation_cost=1.0)
+    # Pink minimises sum ||c (J dq + gain e)||^2 with dq = v dt: cost c = sqrt(w) / dt gives our weights w;
+    # the top task, strict in ours, gets a weight 1e4 times the base hold's.
+    tip = FrameTask("pad", position_cost=100.0 / DT, orientation_cost=0.0)
+    base = FrameTask("base", position_cost=1.0 / DT, orientation_cost=1.0 / DT)
     mid = 0.5 * (np.asarray(robot.joint_lower) + np.asarray(robot.joint_upper))
-    posture = PostureTask(cost=0.1)
+    posture = PostureTask(cost=0.1 / DT, gain=0.5 * DT)  # our BoomPostureTask: weight 1e-2, gain 0.5 /s
     q0 = to_pinocchio_q((0, 0, 0), mid)
     posture.set_target(q0)
     tasks = [tip, base, posture]
@@ -184,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{'backend':<16}{'median_us':>10}{'p99_us':>10}{'cpu_med_us':>11}{'max_viol':>11}{'|dq-daqp|':>11}"
     )
     for name, (wall, cpu, worst, q) in rows.items():
-        diff = float(np.max(np.abs(q - ref)))
+        diff = float(np.median(np.max(np.abs(q - ref), axis=1)))
         print(
             f"{name:<16}{np.median(wall):>10.1f}{percentile(wall, 99):>10.1f}{np.median(cpu):>11.1f}"
             f"{worst:>11.1e}{diff:>11.1e}"
@@ -192,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"{'pink solve_ik':<16}{np.median(p_wall):>10.1f}{percentile(p_wall, 99):>10.1f}"
         f"{np.median(p_cpu):>11.1f}"
-        f"{'-':>11}{float(np.max(np.abs(p_q - ref))):>11.1e}"
+        f"{'-':>11}{float(np.median(np.max(np.abs(p_q - ref), axis=1))):>11.1e}"
     )
     m = float(np.median(rows[DEFAULT_SOLVER][0]))
     p99 = percentile(rows[DEFAULT_SOLVER][0], 99)

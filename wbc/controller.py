@@ -165,7 +165,11 @@ class WholeBodyController:
         self._reg2 = self.regularisation * self._eye
         self._reg1 = self.regularisation_top * self._eye
         self._f = np.zeros(3)
-        self._ata: dict[int, tuple] = {}
+        self._p2_sig: tuple = ()
+        self._p2 = self.regularisation * np.eye(5)
+        self._p2_lin: list[np.ndarray] = []
+        self._p2_rows: list[np.ndarray] = []
+        self._zeros5 = np.zeros(5)
         self.last_linearisation: CopLinearisation | None = None
         self.last_state: RobotState | None = None
 
@@ -259,19 +263,20 @@ class WholeBodyController:
         lb[:] = self.velocity_limits.lower
         ub[:] = self.velocity_limits.upper
         self.joint_limits.fill(q_servo, lb, ub)
-        # priority-2 objective (AᵀA cached while a task returns the same row matrix object)
-        p2 = self._reg2.copy()
-        q2 = np.zeros(5)
-        cache = self._ata
-        for task in secondary:
-            a, b = task.compute(ctx)
-            w = task.weight
-            hit = cache.get(id(task))
-            if hit is None or hit[0] is not a or hit[1] != w:
-                hit = (a, w, w * (a.T @ a), -w * a.T)
-                cache[id(task)] = hit
-            p2 += hit[2]
-            q2 += hit[3] @ b
+        # priority-2 objective; P2 is rebuilt only when a task's row matrix object or weight changes
+        rows = [task.compute(ctx) for task in secondary]
+        sig = tuple((id(a), task.weight) for (a, _), task in zip(rows, secondary, strict=True))
+        if sig != self._p2_sig:
+            p2 = self.regularisation * self._eye
+            self._p2_lin = []
+            for (a, _), task in zip(rows, secondary, strict=True):
+                p2 = p2 + task.weight * (a.T @ a)
+                self._p2_lin.append(-task.weight * a.T)
+            self._p2, self._p2_sig, self._p2_rows = p2, sig, [a for a, _ in rows]  # keep the arrays alive
+        p2 = self._p2
+        q2 = self._zeros5
+        for lin_t, (_, b) in zip(self._p2_lin, rows, strict=True):
+            q2 = q2 + lin_t @ b
         # 4. lexicographic solve
         xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
         if xs is None or not self._feasible(xs):
@@ -303,11 +308,11 @@ class WholeBodyController:
 
     # ------------------------------------------------------------ helpers
     def _feasible(self, x: np.ndarray, tol: float = FEASIBILITY_TOL) -> bool:
-        return bool(
-            np.all(self._G @ x <= self._h + tol)
-            and np.all(x >= self._lb - tol)
-            and np.all(x <= self._ub + tol)
-        )
+        """Every constraint holds to ``tol`` (plain floats: cheaper than numpy reductions here)."""
+        if max((self._G @ x - self._h).tolist()) > tol:
+            return False
+        xs, lb, ub = x.tolist(), self._lb.tolist(), self._ub.tolist()
+        return all(lo - tol <= v <= hi + tol for v, lo, hi in zip(xs, lb, ub, strict=True))
 
     def _active(self, x: np.ndarray, tol: float = 1e-7) -> tuple[str, ...]:
         out = []

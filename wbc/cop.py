@@ -65,7 +65,10 @@ class CopLinearisation:
     @property
     def force_jacobian(self) -> np.ndarray:
         """``∂f/∂q̇`` (3, 5) [N per unit of q̇ · s] (zeros without a contact normal)."""
-        return np.zeros((3, 5)) if self._jf is None else np.array(self._jf)
+        if self._jf is None:
+            return np.zeros((3, 5))
+        k0, k1, k2, row = self._jf
+        return np.outer([k0, k1, k2], row)
 
     @property
     def kd(self) -> np.ndarray:
@@ -149,8 +152,8 @@ def linearise_cop(
         if abs(c_all) < 1e-12:  # at the snap-through point: any motion changes the force without bound
             c_all = 1e-12 if c_all >= 0 else -1e-12
         k_eq = 1.0 / c_all
-        row = [n_j[j] + g0 * kd0[j] + g1 * kd1[j] for j in r5]
-        jf = [[-k_eq * n0 * v for v in row], [-k_eq * n1 * v for v in row], [-k_eq * n2 * v for v in row]]
+        row = [n_j[j] + g0 * kd0[j] + g1 * kd1[j] for j in r5]  # n^T J_tip D0
+        jf = (-k_eq * n0, -k_eq * n1, -k_eq * n2, row)  # J_f = outer(-k_eq n, row)
         # (K - H)^-1 J_c^T J_f = -k_eq ((K - H)^-1 J_c^T n) row
         u0, u1 = k_eq * (i00 * g0 + i01 * g1), k_eq * (i01 * g0 + i11 * g1)
         kd0 = [kd0[j] - u0 * row[j] for j in r5]
@@ -158,31 +161,37 @@ def linearise_cop(
     m = state.mass
     cx, cy, cz = state.com.tolist()
     px, py, pz = state.pad.tolist()
-    sx, sy = m * cx, m * cy
     g = gravity
-    den = g * m - fz
-    cwx = (g * sx + pz * fx - px * fz) / den
-    cwy = (g * sy + pz * fy - py * fz) / den
+    gm = g * m
+    den = gm - fz
+    cwx = (gm * cx + pz * fx - px * fz) / den
+    cwy = (gm * cy + pz * fy - py * fz) / den
     c, sn = math.cos(th), math.sin(th)
-    # d(c_W)/dq̇ * den = g dS_xy + f_xy dp_z - f_z dp_xy + p_z df_xy - p_xy df_z - c_W (g rho de - df_z)
-    jsx, jsy = jc[0], jc[1]
+    # d(c_W)/dq̇ * den = g dS_xy + f_xy dp_z - f_z dp_xy + p_z df_xy - p_xy df_z - c_W (g rho de - df_z),
+    # the geometric part chained with the deflection (Z D = Z + Z[:, 2:4] kd), the force part not.
+    jsx, jsy, _ = jc
     jpx, jpy, jpz = jt
-    zx = [g * m * jsx[j] + fx * jpz[j] - fz * jpx[j] for j in r5]
-    zy = [g * m * jsy[j] + fy * jpz[j] - fz * jpy[j] for j in r5]
-    zx[4] += g * rho * (cx - cwx)  # mass growth of S and of the denominator
-    zy[4] += g * rho * (cy - cwy)
-    # chain with the deflection: Z D = Z + Z[:, 2:4] kd (the force terms are not chained)
-    x2, x3, y2, y3 = zx[2], zx[3], zy[2], zy[3]
-    zx = [zx[j] + x2 * kd0[j] + x3 * kd1[j] for j in r5]
-    zy = [zy[j] + y2 * kd0[j] + y3 * kd1[j] for j in r5]
-    if jf is not None:
-        bx, by = cwx - px, cwy - py
-        zx = [zx[j] + pz * jf[0][j] + bx * jf[2][j] for j in r5]
-        zy = [zy[j] + pz * jf[1][j] + by * jf[2][j] for j in r5]
-    # base frame: R^T / den, then the base's own motion
-    a, b = c / den, sn / den
-    jbx = [a * zx[j] + b * zy[j] for j in r5]
-    jby = [a * zy[j] - b * zx[j] for j in r5]
+    x2 = gm * jsx[2] + fx * jpz[2] - fz * jpx[2]
+    x3 = gm * jsx[3] + fx * jpz[3] - fz * jpx[3]
+    y2 = gm * jsy[2] + fy * jpz[2] - fz * jpy[2]
+    y3 = gm * jsy[3] + fy * jpz[3] - fz * jpy[3]
+    if jf is None:
+        ax = ay = 0.0
+        row = (0.0, 0.0, 0.0, 0.0, 0.0)
+    else:
+        ax = -k_eq * (pz * n0 + (cwx - px) * n2)  # p_z df_x - (p_x - c_Wx) df_z per unit of row
+        ay = -k_eq * (pz * n1 + (cwy - py) * n2)
+    a, b = c / den, sn / den  # R^T / den
+    jbx, jby = [], []
+    for j in r5:
+        zx = gm * jsx[j] + fx * jpz[j] - fz * jpx[j] + x2 * kd0[j] + x3 * kd1[j] + ax * row[j]
+        zy = gm * jsy[j] + fy * jpz[j] - fz * jpy[j] + y2 * kd0[j] + y3 * kd1[j] + ay * row[j]
+        jbx.append(a * zx + b * zy)
+        jby.append(a * zy - b * zx)
+    # mass growth of S and of the denominator (ext column)
+    mx, my = g * rho * (cx - cwx), g * rho * (cy - cwy)
+    jbx[4] += a * mx + b * my
+    jby[4] += a * my - b * mx
     dx, dy = cwx - x, cwy - y
     cbx, cby = c * dx + sn * dy, -sn * dx + c * dy
     jbx[0] -= 1.0  # the base moves forward under the CoP

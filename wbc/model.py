@@ -162,22 +162,21 @@ class RobotModel:
         self._pad_id = self.frame_id["pad"]
         self._boom_joint = self.joint_id["boom_pitch"]
         self._ext = float("nan")
-        self._lever = np.zeros(3)
-        self._rot = np.zeros((3, 3))
+        # references into the model's boom inertia (the model's vector of inertias never grows)
+        self._boom_body = self.model.inertias[self._boom_joint]
+        self._boom_lever = self._boom_body.lever
+        self._boom_rot = self._boom_body.inertia
         self._q = np.zeros(self.model.nq)
 
     def set_extension(self, ext: float) -> None:
         """Rewrite the boom body inertia for extension ``ext`` [m] (mass ``ρ e``), in place."""
         if ext != self._ext:
             m = self.robot.linear_density * ext  # [kg]
-            body = self.model.inertias[self._boom_joint]  # a reference into the model
-            body.mass = m
-            self._lever[0] = 0.5 * ext
-            body.lever = self._lever
+            self._boom_body.mass = m
+            self._boom_lever[0] = 0.5 * ext  # views into the model's inertia
             i_perp = m * ext * ext / 12.0  # [kg m^2]
-            self._rot[1, 1] = i_perp
-            self._rot[2, 2] = i_perp
-            body.inertia = self._rot
+            self._boom_rot[1, 1] = i_perp
+            self._boom_rot[2, 2] = i_perp
             self._ext = ext
 
     def state(self, base_pose: np.ndarray, q_boom: np.ndarray) -> RobotState:
