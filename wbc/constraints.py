@@ -94,8 +94,10 @@ class StabilityConstraint:
 
     def fill(self, lin: CopLinearisation, G: np.ndarray, h: np.ndarray) -> None:  # noqa: N803 - QP notation
         """Rows ``G q̇ ≤ h`` (G: (4, 5), h: (4,)), written in place."""
-        np.multiply(lin.jacobian, self.dt, out=G[0::2])  # rows 0, 2: +c_x, +c_y
-        np.multiply(lin.jacobian, -self.dt, out=G[1::2])  # rows 1, 3: -c_x, -c_y
+        dt = self.dt
+        jx, jy = lin.rows
+        px, py = [dt * v for v in jx], [dt * v for v in jy]
+        G[:] = (px, [-v for v in px], py, [-v for v in py])
         s = self.slack(lin.cop)
         self.violated = min(s) < 0.0
         for k in range(4):

@@ -291,9 +291,12 @@ class WholeBodyController:
         achieved = a_top @ xs
         r = achieved - b_top
         resid = math.sqrt(float(r @ r))
-        dc = (lin.jacobian @ xs).tolist()
+        xl = xs.tolist()
+        jx, jy = lin.rows
         c0 = lin.cop
-        pred = stab.margin + min(stab.slack((c0[0] + dt * dc[0], c0[1] + dt * dc[1])))
+        cx1 = c0[0] + dt * (jx[0] * xl[0] + jx[1] * xl[1] + jx[2] * xl[2] + jx[3] * xl[3] + jx[4] * xl[4])
+        cy1 = c0[1] + dt * (jy[0] * xl[0] + jy[1] * xl[1] + jy[2] * xl[2] + jy[3] * xl[3] + jy[4] * xl[4])
+        pred = stab.margin + min(stab.slack((cx1, cy1)))
         reason, active = "", ()
         if resid > RESIDUAL_TOL or stab.violated:
             active = self._active(xs)

@@ -56,11 +56,19 @@ class CopLinearisation:
         k_eq: task-space normal stiffness used for the force prediction [N/m] (0 without contact normal).
     """
 
-    __slots__ = ("cop", "jacobian", "_jf", "_kd", "denominator", "k_eq")
+    __slots__ = ("cop", "rows", "_jf", "_kd", "denominator", "k_eq", "_jac")
 
-    def __init__(self, cop, jacobian, jf, kd, denominator: float, k_eq: float) -> None:
-        self.cop, self.jacobian, self._jf, self._kd = cop, jacobian, jf, kd
+    def __init__(self, cop, rows, jf, kd, denominator: float, k_eq: float) -> None:
+        self.cop, self.rows, self._jf, self._kd = cop, rows, jf, kd  # rows: the Jacobian as two lists
         self.denominator, self.k_eq = denominator, k_eq
+        self._jac = None
+
+    @property
+    def jacobian(self) -> np.ndarray:
+        """``∂c_B/∂q̇`` (2, 5)."""
+        if self._jac is None:
+            self._jac = np.array(self.rows)
+        return self._jac
 
     @property
     def force_jacobian(self) -> np.ndarray:
@@ -197,4 +205,4 @@ def linearise_cop(
     jbx[0] -= 1.0  # the base moves forward under the CoP
     jbx[1] += cby  # the heading rate turns the base frame
     jby[1] -= cbx
-    return CopLinearisation((cbx, cby), np.array([jbx, jby]), jf, (kd0, kd1), den, k_eq)
+    return CopLinearisation((cbx, cby), (jbx, jby), jf, (kd0, kd1), den, k_eq)

@@ -160,6 +160,9 @@ class RobotModel:
         self.joint_id = {name: self.model.getJointId(name) for name in JOINT_NAMES}
         self.frame_id = {name: self.model.getFrameId(name) for name in ("base", "pivot", "pad")}
         self._pad_id = self.frame_id["pad"]
+        self._ext_joint = self.joint_id["boom_ext"]
+        if not self.model.frames[self._pad_id].placement.isIdentity():
+            raise ModelError("the pad frame must sit at the extension joint's origin")
         self._boom_joint = self.joint_id["boom_pitch"]
         self._ext = float("nan")
         # references into the model's boom inertia (the model's vector of inertias never grows)
@@ -232,9 +235,9 @@ class RobotState:
         c, s = math.cos(th), math.sin(th)
         q[0], q[1], q[2], q[3], q[4], q[5], q[6] = x, y, c, s, yaw, pitch, ext
         j_com6 = pin.jacobianCenterOfMass(model, data, q, False)  # also runs FK and the joint Jacobians
-        pin.updateFramePlacements(model, data)
-        j_pad6 = pin.getFrameJacobian(model, data, rm._pad_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        pad = data.oMf[rm._pad_id].translation.copy()  # Pinocchio returns views into data
+        # The pad frame sits at the extension joint's origin (identity placement): use the joint directly.
+        j_pad6 = pin.getJointJacobian(model, data, rm._ext_joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        pad = data.oMi[rm._ext_joint].translation.copy()  # Pinocchio returns views into data
         com = data.com[0].copy()
         mass = data.mass[0]
         # q̇ columns [v, ω, yaw, pitch, ext] = Pinocchio's [v_x, ω, ...]: drop column 1 (v_y) by a view.

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -31,8 +31,7 @@ from wbc.model import RobotState
 from wbc.params import RobotParams
 
 
-@dataclass
-class TickContext:
+class TickContext(NamedTuple):
     """What a task may read at one tick.
 
     Attributes:
@@ -52,6 +51,10 @@ class TickContext:
 
 class Task(ABC):
     """A velocity task ``A q̇ ≈ b``.
+
+    The controller caches ``AᵀA`` of secondary tasks by the identity of the
+    returned ``A``: return a new array when the rows change (or the same
+    constant array), never modify a returned ``A`` in place.
 
     Attributes:
         weight: weight inside priority 2 (ignored when the task is the top task).

@@ -50,6 +50,9 @@ def test_fk_matches_closed_form_and_ik_roundtrip(robot, rng):
         assert np.allclose(rm.state(pose, q).pad, point, atol=1e-9)
         assert np.allclose(st.pivot, kinematics.pivot_position(pose, robot), atol=1e-12)
         yaw_dir = kinematics.boom_direction(pose[2], q[0], q[1])
+        rm.state(pose, q)
+        pin.updateFramePlacements(rm.model, rm.data)  # the pad frame itself, not the joint the state reads
+        assert np.allclose(rm.data.oMf[rm.frame_id["pad"]].translation, point, atol=1e-9)
         assert np.allclose(rm.data.oMf[rm.frame_id["pad"]].rotation[:, 0], yaw_dir, atol=1e-12)
 
 
