@@ -287,3 +287,26 @@ def test_deploy_to_a_joint_target(robot):
             break
     assert target.done(q, robot)
     assert np.allclose(pose, (1.0, 2.0, 0.3), atol=1e-6)
+
+
+def test_never_raises_never_nan(robot, rng):
+    """Garbage in (joints beyond limits, huge or NaN forces, odd poses): finite out, no exception."""
+    ctrl = WholeBodyController(robot, LUNAR_G)
+    tasks = [
+        TipVelocityTask([-1, 0, 0], [0, 0, 1], [0.05, 0.0, 0.0]),
+        BoomJointTask((3.0, 2.0, 12.0), gain=10.0),
+        BasePathTask(np.array([[0, 0, 0], [1, 0, 0]]), speed=0.3),
+    ]
+    for k in range(200):
+        q = rng.uniform([-4, -2, -1], [4, 2, 15])
+        f = rng.normal(0, 10 ** rng.uniform(-1, 3), 3)
+        if k % 17 == 0:
+            f[k % 3] = np.nan
+        pose = (rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-10, 10))
+        res = ctrl.step(SensedState(pose, tuple(q), tuple(f)), tasks[k % 3])
+        assert np.all(np.isfinite(res.qdot)) and np.all(np.isfinite(res.achieved_task_velocity))
+        if not res.ok:
+            assert np.all(res.qdot == 0) and res.reason
+        else:
+            lim = np.array([robot.max_speed, robot.max_yaw_rate, *robot.joint_rates])
+            assert np.all(np.abs(res.qdot) <= lim + 1e-8)
