@@ -102,6 +102,9 @@ class PlantConfig:
             ``(v, ω)`` is reached through a ramp, as motor torque and traction allow.
         servo_accel: the boom servos' acceleration limits (yaw, pitch [rad/s²], ext [m/s²]): the
             servo amplifiers ramp to a new commanded rate instead of jumping.
+        servo_torque_reserve: torque the yaw and pitch servos have beyond holding the boom
+            [N·m]: their angular acceleration is at most this over the boom's inertia about the
+            pivot (a long boom accelerates slowly).
     """
 
     timestep: float = 0.002
@@ -119,7 +122,8 @@ class PlantConfig:
     drive_kv: tuple[float, float, float] = (2e3, 2e3, 1e3)
     tilt_tipped: float = 0.15
     drive_accel: tuple[float, float] = (0.5, 1.0)
-    servo_accel: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    servo_accel: tuple[float, float, float] = (0.5, 0.5, 0.5)
+    servo_torque_reserve: float = 10.0
 
 
 def _f(x: float) -> str:
@@ -345,6 +349,7 @@ class Plant:
         self.q_ref = np.clip(q0, self.q_lo, self.q_hi)
         self.qdot_ref = np.zeros(3)
         self._qdot_eff = np.zeros(3)
+        self._servo_acc = self.config.servo_accel
         d = self.data
         d.qpos[self.qadr["yaw_servo"]] = self.q_ref[0]
         d.qpos[self.qadr["pitch_servo"]] = self.q_ref[1]
@@ -403,6 +408,9 @@ class Plant:
         zeta = self.config.structural_damping
         m.dof_damping[self.dadr["pitch_flex"]] = 2.0 * zeta * math.sqrt(r.pitch_stiffness * inertia)
         m.dof_damping[self.dadr["yaw_flex"]] = 2.0 * zeta * math.sqrt(r.yaw_stiffness * inertia)
+        cfg = self.config
+        ang = cfg.servo_torque_reserve / max(inertia, 1e-9)
+        self._servo_acc = (min(cfg.servo_accel[0], ang), min(cfg.servo_accel[1], ang), cfg.servo_accel[2])
         self._ext_mass = ext
 
     def _preload_deflection(self) -> None:
@@ -460,7 +468,7 @@ class Plant:
         br[1] += dt * v * math.sin(psi)
         br[2] += dt * w
         q, qd, lo, hi, eff = self.q_ref, self.qdot_ref, self.q_lo, self.q_hi, self._qdot_eff
-        acc = self.config.servo_accel
+        acc = self._servo_acc
         for i in range(3):
             a = acc[i] * dt
             e = float(eff[i])

@@ -371,6 +371,7 @@ class MissionRunner:
         ctrl = StrokeController(stroke, self.mission, self.phase_config, t0=self.t)
         ctx = _StrokeCtx(frame)
         ctx.task = TipVelocityTask(frame.n, frame.t)
+        ctx.contact_threshold = max(0.1 * fd, 4.0 * self.robot.force_noise)
         n_ev = 0
         while not ctrl.finished:
             r = self.readings
@@ -392,7 +393,10 @@ class MissionRunner:
                 break
             v_task = cmd.vector
             if self.wbc is not None:
-                f_world = (f if f is not None and f > 0.0 else 0.0) * ctx.frame.n
+                # the WBC gets the 6-axis reading (friction included), the admittance its normal part
+                # (in free space, below the contact threshold, no force: the WBC would read noise as a push)
+                touching = f is not None and f > ctx.contact_threshold
+                f_world = r.wrist_force if (r.wrist_force is not None and touching) else np.zeros(3)
                 if (
                     ctx.wbc_res is None
                     or self.tick >= ctx.wbc_tick + self.wbc_every
@@ -640,6 +644,7 @@ class _StrokeCtx:
     def __init__(self, frame) -> None:
         self.frame = frame
         self.task = None
+        self.contact_threshold = 0.0
         self.wbc_res = None
         self.wbc_tick = -(10**9)
         self.wbc_phase = None

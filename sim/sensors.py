@@ -38,6 +38,8 @@ class Readings:
         t: mission time [s].
         force: compressive normal force [N] or ``None`` (dropout).
         force_age: time since the last force reading that arrived [s].
+        wrist_force: the 6-axis sensor's force, rotated to the site frame and signed as the force
+            of the face on the pad (3,) [N] (noise on every axis), or ``None`` (dropout).
         tip: latest delivered vision estimate of the pad position (3,) [m], or ``None`` before the first.
         tip_time: capture time of ``tip`` [s] (``nan`` before the first).
         tip_fresh: a new vision frame arrived this tick.
@@ -48,6 +50,7 @@ class Readings:
     t: float
     force: float | None
     force_age: float
+    wrist_force: np.ndarray | None
     tip: np.ndarray | None
     tip_time: float
     tip_fresh: bool
@@ -64,12 +67,16 @@ class ForceSensor:
         self.pert = perturbation
         self.last_time = -math.inf
 
-    def read(self, plant: Plant, t: float) -> tuple[float | None, float]:
-        """``(reading or None, age of the last reading [s])`` at mission time ``t``."""
+    def read(self, plant: Plant, t: float) -> tuple[float | None, float, np.ndarray | None]:
+        """``(normal reading or None, age of the last reading [s], 3-D reading or None)`` at ``t``."""
         if self.pert.in_dropout(t):
-            return None, t - self.last_time
+            return None, t - self.last_time, None
         self.last_time = t
-        return plant.sensor_normal_force() + self.noise * float(self.rng.standard_normal()), 0.0
+        noise = self.noise * self.rng.standard_normal(3)
+        f3 = -plant.wrist_force_world() + noise
+        n = plant.pad_normal()
+        fn = plant.sensor_normal_force() + float(noise @ n)
+        return fn, 0.0, f3
 
 
 class VisionSensor:
@@ -119,12 +126,13 @@ class SensorSuite:
     def read(self, t: float) -> Readings:
         """Every sensor at mission time ``t`` [s]."""
         p = self.plant
-        f, age = self.force.read(p, t)
+        f, age, f3 = self.force.read(p, t)
         tip, tip_t, fresh = self.vision.read(p, t)
         return Readings(
             t=t,
             force=f,
             force_age=age,
+            wrist_force=f3,
             tip=None if tip is None else tip.copy(),
             tip_time=tip_t,
             tip_fresh=fresh,

@@ -192,7 +192,7 @@ def _face_in_front(x: float, z: float) -> Panel:
 
 
 def test_pad_contact_is_the_pad_spring_with_stiction():
-    """Pressed against a wall: normal force = k_ee x penetration; the tangential force breaks away at mu_s N."""
+    """Against a wall: normal force = k_ee x penetration; the tangential force breaks away at mu_s N."""
     robot = RobotParams().replace(**STIFF, tip_mass=1.5)
     cfg = PlantConfig(timestep=2e-4)
     wall = _face_in_front(0.3 + 1.0 + 0.01, 1.5)  # 1 cm in front of the pad at ext 1.0
