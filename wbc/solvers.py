@@ -63,30 +63,33 @@ def get_backend(name: str) -> QpFunction:
             f"QP solver {name!r} is not installed; install it with `pip install qpsolvers[{name}]` "
             f"or choose one of {available()}"
         )
-    fname, settings, sparse = BACKENDS[name]
-    fun = getattr(qpsolvers, fname)
+    _, settings, sparse = BACKENDS[name]
+    import importlib
+
+    # qpsolvers' own interface to this solver, on one persistent Problem whose fields are replaced
+    # every tick (skips re-validating the same shapes 500 times a second).
+    fun = getattr(importlib.import_module(f"qpsolvers.solvers.{name}_"), f"{name}_solve_problem")
+    problem = qpsolvers.Problem(np.eye(1), np.zeros(1))
     if sparse:
         import scipy.sparse as sp
 
         def solve(P, q, G, h, A, b, lb, ub):  # noqa: N803 - QP notation
+            problem.P, problem.q = sp.csc_matrix(P), q
+            problem.G, problem.h = (None if G is None else sp.csc_matrix(G)), h
+            problem.A, problem.b = (None if A is None else sp.csc_matrix(A)), b
+            problem.lb, problem.ub = lb, ub
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                return fun(
-                    sp.csc_matrix(P),
-                    q,
-                    None if G is None else sp.csc_matrix(G),
-                    h,
-                    None if A is None else sp.csc_matrix(A),
-                    b,
-                    lb,
-                    ub,
-                    **settings,
-                )
+                sol = fun(problem, **settings)
+            return sol.x if sol.found else None
 
     else:
 
         def solve(P, q, G, h, A, b, lb, ub):  # noqa: N803 - QP notation
-            return fun(P, q, G, h, A, b, lb, ub, **settings)
+            problem.P, problem.q, problem.G, problem.h = P, q, G, h
+            problem.A, problem.b, problem.lb, problem.ub = A, b, lb, ub
+            sol = fun(problem, **settings)
+            return sol.x if sol.found else None
 
     def safe(P, q, G, h, A, b, lb, ub):  # noqa: N803 - QP notation
         try:
