@@ -64,8 +64,29 @@ def percentile(a: list[float], p: float) -> float:
     return float(np.percentile(np.asarray(a), p))
 
 
+def raw_daqp():
+    """DAQP called directly (not a backend of the controller: shows what qpsolvers' layer costs)."""
+    from ctypes import c_int
+
+    import daqp
+
+    def solve(P, q, G, h, A, b, lb, ub):  # noqa: N803
+        m_eq = 0 if A is None else A.shape[0]
+        a_tot = G if A is None else np.vstack([G, A])
+        bu = np.concatenate([ub, h] + ([] if A is None else [b]))
+        bl = np.concatenate([lb, np.full(len(h), -1e30)] + ([] if A is None else [b]))
+        sense = np.zeros(len(bu), dtype=c_int)
+        sense[len(bu) - m_eq :] = 5
+        x, _, flag, _ = daqp.solve(P, q, a_tot, bu, bl, sense, primal_tol=1e-11, dual_tol=1e-11)
+        return x if flag > 0 else None
+
+    return solve
+
+
 def time_ours(robot, states, solver):
-    ctrl = WholeBodyController(robot, GRAVITY, solver=solver, dt=DT)
+    ctrl = WholeBodyController(robot, GRAVITY, solver="daqp" if solver == "daqp-direct" else solver, dt=DT)
+    if solver == "daqp-direct":
+        ctrl._solve = raw_daqp()
     task = TipVelocityTask([-1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
     secondary = [BaseHoldTask(), BoomPostureTask()]
     wall, cpu, worst, qdots = [], [], 0.0, []
@@ -174,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     warm = stroke_states(robot, 300, seed=1)
     print(f"# load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", file=sys.stderr)
     rows = {}
-    for name in available():
+    for name in [*available(), "daqp-direct"]:
         print(f"# timing {name} ...", file=sys.stderr)
         time_ours(robot, warm, name)
         rows[name] = time_ours(robot, states, name)
