@@ -196,8 +196,11 @@ class BasePathTask(Task):
         """Arc length of the closest path point, searched near the current progress."""
         if len(self._len) == 0:
             return 0.0
-        k0 = int(np.searchsorted(self._s, self.progress, side="right") - 1)
-        lo, hi = max(k0 - 2, 0), min(k0 + 8, len(self._len))
+        # forward-only window from the reference's segment: at a cusp the path runs back over itself
+        k0 = min(int(np.searchsorted(self._s, self.progress, side="right") - 1), len(self._len) - 1)
+        lo, hi = max(k0 - 1, 0), min(k0 + 8, len(self._len))
+        if k0 > 0 and self._dir[k0] != self._dir[k0 - 1]:
+            lo = k0
         a = self.path[lo:hi, :2]
         d = np.diff(self.path[lo : hi + 1, :2], axis=0)
         ll = np.maximum(np.sum(d * d, axis=1), 1e-12)

@@ -310,3 +310,27 @@ def test_never_raises_never_nan(robot, rng):
         else:
             lim = np.array([robot.max_speed, robot.max_yaw_rate, *robot.joint_rates])
             assert np.all(np.abs(res.qdot) <= lim + 1e-8)
+
+
+def test_drive_a_reeds_shepp_style_path_with_a_reversal(robot):
+    """Forward, then a cusp and backward (heading kept): the tracker drives the reverse leg backward."""
+    ctrl = WholeBodyController(robot, LUNAR_G, dt=0.02)
+    fwd = np.column_stack([np.linspace(0, 2, 11), np.zeros(11), np.zeros(11)])
+    back = np.column_stack(
+        [np.linspace(2, 1, 6)[1:], np.zeros(5), np.zeros(5)]
+    )  # straight back, same heading
+    path = np.vstack([fwd, back])
+    task = BasePathTask(path, speed=0.2)
+    stow = (0.0, 0.0, robot.extension_limits[0])
+    pose, q = (0.0, 0.0, 0.0), stow
+    went_backward = False
+    for _ in range(4000):
+        res = ctrl.step(SensedState(pose, q), task, [BoomJointTask(stow)])
+        assert res.ok and res.base_twist[1] == 0.0
+        went_backward |= res.qdot[0] < -0.05
+        pose, q = _integrate(pose, q, res.qdot, ctrl.dt)
+        if task.done(pose):
+            break
+    assert went_backward
+    assert task.done(pose)
+    assert math.hypot(pose[0] - 1.0, pose[1]) < 0.05 and abs(pose[2]) < 0.05
