@@ -105,6 +105,8 @@ class PlantConfig:
         servo_torque_reserve: torque the yaw and pitch servos have beyond holding the boom
             [N·m]: their angular acceleration is at most this over the boom's inertia about the
             pivot (a long boom accelerates slowly).
+        servo_force_reserve: force the extension servo has beyond holding the tip [N]: its
+            acceleration is at most this over the tip mass.
     """
 
     timestep: float = 0.002
@@ -122,8 +124,9 @@ class PlantConfig:
     drive_kv: tuple[float, float, float] = (2e3, 2e3, 1e3)
     tilt_tipped: float = 0.15
     drive_accel: tuple[float, float] = (0.5, 1.0)
-    servo_accel: tuple[float, float, float] = (0.5, 0.5, 0.5)
+    servo_accel: tuple[float, float, float] = (5.0, 5.0, 2.0)
     servo_torque_reserve: float = 10.0
+    servo_force_reserve: float = 5.0
 
 
 def _f(x: float) -> str:
@@ -410,7 +413,12 @@ class Plant:
         m.dof_damping[self.dadr["yaw_flex"]] = 2.0 * zeta * math.sqrt(r.yaw_stiffness * inertia)
         cfg = self.config
         ang = cfg.servo_torque_reserve / max(inertia, 1e-9)
-        self._servo_acc = (min(cfg.servo_accel[0], ang), min(cfg.servo_accel[1], ang), cfg.servo_accel[2])
+        lin = cfg.servo_force_reserve / max(r.tip_mass, 1e-3)
+        self._servo_acc = (
+            min(cfg.servo_accel[0], ang),
+            min(cfg.servo_accel[1], ang),
+            min(cfg.servo_accel[2], lin),
+        )
         self._ext_mass = ext
 
     def _preload_deflection(self) -> None:
