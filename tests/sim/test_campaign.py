@@ -66,7 +66,7 @@ FAKE_PLAN = {
 }
 
 
-def standin_run(plan, scenario, *, seed, perturbation, max_strokes=None):
+def standin_run(plan, scenario, *, seed, perturbation, max_strokes=None, outdir=None):
     """Deterministic stand-in for ``sim.runner.simulate_plan``: a function of (seed, perturbation).
 
     Module level so that spawned pool workers can import it. ``plan["standin"]`` makes it kill
@@ -79,6 +79,12 @@ def standin_run(plan, scenario, *, seed, perturbation, max_strokes=None):
     if opts["raise_below"] is not None and ky < opts["raise_below"]:
         raise RuntimeError("stand-in: yaw spring too soft\nsecond line")
     rng = np.random.default_rng(seed)
+    if outdir is not None:  # what the simulator's log holds: wheel loads (fl, fr, rl, rr) [N]
+        Path(outdir).mkdir(parents=True, exist_ok=True)
+        np.savez(
+            Path(outdir) / "log.npz",
+            wheel_loads=np.array([[30.0, 30.0, 30.0, 30.0], [45.0, 5.0, 40.0, 10.0]]),
+        )
     noise = perturbation.force_noise if perturbation.force_noise is not None else 0.05
     dropped = bool(perturbation.force_dropouts)
     return {
@@ -88,7 +94,7 @@ def standin_run(plan, scenario, *, seed, perturbation, max_strokes=None):
         "coverage_planned": 0.9,
         "coverage_achieved": 0.9 * (0.98 if perturbation.dust_friction_scale > 1.4 else 1.0),
         "min_wheel_load": 60.0 - 10 * ky,
-        "min_stability_margin": 0.3 - 0.1 * ky,
+        "min_stability_margin": 0.3 - 0.1 * ky if plan["standin"].get("margin", True) else None,
         "tipped": False,
         "mission_time": 100.0 + 10.0 * rng.random(),
         "sim_seconds": 100.0,
@@ -475,6 +481,44 @@ def test_a_run_that_kills_its_worker_is_recorded_and_the_others_finish(tmp_path)
     assert sorted(r["index"] for r in recs if r["error"]) == crash
     assert all(r["error"].startswith("WorkerCrash") for r in recs if r["error"])
     assert res.summary["errors"] == len(crash)
+
+
+def test_wheel_load_margin_is_the_support_margin_of_the_centre_of_pressure():
+    from wbc.params import RobotParams
+    from wbc.stability import support_margin
+
+    robot = RobotParams()
+    hx, hy = robot.wheelbase / 2, robot.track / 2
+    corners = np.array([[hx, hy], [hx, -hy], [-hx, hy], [-hx, -hy]])  # fl, fr, rl, rr
+    loads = np.random.default_rng(4).uniform(0, 100, (500, 4)) * (
+        np.random.default_rng(5).random((500, 4)) > 0.2
+    )
+    loads[0] = 0.0
+    lifted = loads.sum(axis=1) == 0  # no wheel on the ground
+    cop = loads[~lifted] @ corners / loads[~lifted].sum(axis=1, keepdims=True)
+    m = cp.wheel_load_margin(loads, robot.wheelbase, robot.track)
+    assert np.all(np.isnan(m[lifted]))
+    assert np.allclose(m[~lifted], support_margin(cop, robot))
+    assert cp.wheel_load_margin(np.array([25.0] * 4), 1.2, 1.0) == pytest.approx(0.5)
+    assert cp.wheel_load_margin(np.array([10.0, 10.0, 0.0, 0.0]), 1.2, 1.0) == pytest.approx(0.0)
+
+
+def test_keep_runs_writes_each_run_and_takes_the_margin_from_the_wheel_loads(tmp_path):
+    c = parse_campaign(SMALL, "small.yaml").replace(force_dropout=None)
+    plan = _fake() | {
+        "standin": {"crash_above": None, "raise_below": None, "margin": False},
+        "robot": {"force_noise": 0.05, "vision_noise": 0.005, "wheelbase": 1.2, "track": 1.0},
+    }
+    res = cp.run_campaign(
+        plan, None, c, tmp_path, runs=3, workers=1, run_fn=standin_run, progress=False, keep_runs=True
+    )
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["0000", "0001", "0002", "nominal"]
+    # second log row (45, 5, 40, 10) N: CoP x = 0.6 (50 - 50) / 100 = 0, y = 0.5 (85 - 15) / 100 = 0.35
+    want = 0.5 - 0.35  # the nearer (side) edge
+    for r in res.records:
+        assert r["metrics"]["min_stability_margin"] == pytest.approx(want)
+        assert r["metrics"]["min_stability_margin_source"] == "wheel loads (log.npz)"
+    assert res.summary["metrics"]["min_stability_margin"]["p50"] == pytest.approx(want)
 
 
 def test_progress_bar_reports_runs_failures_and_eta():
