@@ -107,7 +107,8 @@ def simulate_command(
         spath = Path(scenario_path) if scenario_path is not None else Path(plan_path).parent / "scenario.yaml"
         if not spath.is_file():
             raise InputError(
-                f"{spath}: scenario file not found (pass --scenario FILE, the scenario {plan_path} was made from)"
+                f"{spath}: scenario file not found "
+                f"(pass --scenario FILE, the scenario {plan_path} was made from)"
             )
         scenario = load_scenario(spath)
         want = plan["scenario"].get("sha256")
@@ -143,7 +144,8 @@ def _report(m: dict, out: Path) -> None:
     rms = m.get("rms_force_error")
     rms_s = "n/a" if rms is None else f"{rms:.3f} N"
     print(
-        f"simulated {m['strokes_run']}/{m['strokes_planned']} strokes in {m['mission_time']:.0f} s of mission time "
+        f"simulated {m['strokes_run']}/{m['strokes_planned']} strokes in {m['mission_time']:.0f} s "
+        "of mission time "
         f"({m['wall_seconds']:.1f} s wall): RMS force error {rms_s}, max force {m['max_force']:.2f} N, "
         f"coverage {100 * m['coverage_achieved']:.1f} % (planned {100 * m['coverage_planned']:.1f} %), "
         f"min wheel load {m['min_wheel_load'] or 0:.1f} N, tipped: {'YES' if m['tipped'] else 'no'}"
