@@ -637,7 +637,9 @@ def _reference_digest(reference: dict | None) -> dict | None:
 
 
 def plan_digest(plan: dict) -> str:
-    """sha256 of the plan as canonical JSON (sorted keys, compact) [hex]."""
+    """The plan sha256 [hex]: ``plan["_sha256"]`` (of the file bytes) if set, else of its canonical JSON."""
+    if isinstance(plan.get("_sha256"), str):
+        return plan["_sha256"]
     text = json.dumps(plan, sort_keys=True, separators=(",", ":"), allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -1034,33 +1036,20 @@ class _single_threaded_blas:
 
 
 def load_plan(path: str | Path) -> dict:
-    """Read a ``plan.json`` (format ``lunarsweep.plan/1``).
+    """Read a ``plan.json`` (format ``lunarsweep.plan/1``) with :func:`sim.commands.load_plan`.
+
+    The file's sha256 is kept as ``plan["_sha256"]`` (the simulator reports it as
+    ``plan_sha256``; the campaign state records it).
 
     Raises:
-        CampaignError: unreadable file, bad JSON, wrong format or missing blocks.
+        InputError: unreadable file, bad JSON, wrong format or missing blocks.
     """
-    p = Path(path)
-    try:
-        plan = json.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise CampaignError([f"{p}: (file): cannot read: {exc.strerror or exc}"]) from exc
-    except json.JSONDecodeError as exc:
-        raise CampaignError([f"{p}:{exc.lineno}: (document): not valid JSON: {exc.msg}"]) from exc
-    if not isinstance(plan, dict):
-        raise CampaignError([f"{p}: (document): expected a lunarsweep.plan/1 mapping"])
-    if plan.get("format") != "lunarsweep.plan/1":
-        raise CampaignError(
-            [f"{p}: format: {plan.get('format')!r} is not supported; expected 'lunarsweep.plan/1'"]
-        )
-    problems = [
-        f"{p}: {k}: missing; a plan needs it"
-        for k in ("robot", "mission", "strokes", "scenario")
-        if k not in plan
-    ]
-    if not problems and "force_limit" not in plan["mission"]:
-        problems.append(f"{p}: mission.force_limit: missing; a plan needs it")
-    if problems:
-        raise CampaignError(problems)
+    from sim.commands import load_plan as read_plan
+
+    plan, sha = read_plan(path)
+    if "force_limit" not in plan["mission"]:
+        raise CampaignError([f"{path}: mission.force_limit: missing; a plan needs it"])
+    plan["_sha256"] = sha
     return plan
 
 

@@ -62,6 +62,8 @@ FAKE_PLAN = {
     "robot": {"force_noise": 0.05, "vision_noise": 0.005},
     "mission": {"force_limit": 10.0},
     "strokes": [],
+    "stances": [],
+    "drives": [],
     "standin": {"crash_above": None, "raise_below": None},
 }
 
@@ -539,13 +541,16 @@ def test_progress_bar_reports_runs_failures_and_eta():
 def test_campaign_command_reports_bad_input_with_exit_2(tmp_path, capsys, monkeypatch):
     plan = tmp_path / "plan.json"
     assert cp.campaign_command(str(plan), str(tmp_path / "o"), runs=2) == 2
-    assert "plan.json: (file): cannot read" in capsys.readouterr().err
+    assert "plan.json: cannot read the plan" in capsys.readouterr().err
     plan.write_text("{")
     assert cp.campaign_command(str(plan), str(tmp_path / "o"), runs=2) == 2
-    assert "plan.json:1: (document): not valid JSON" in capsys.readouterr().err
+    assert "plan.json: not a JSON plan file (line 1)" in capsys.readouterr().err
     plan.write_text(json.dumps({"format": "lunarsweep.plan/0"}))
     assert cp.campaign_command(str(plan), str(tmp_path / "o"), runs=2) == 2
-    assert "plan.json: format: 'lunarsweep.plan/0' is not supported" in capsys.readouterr().err
+    assert "plan.json: format: expected 'lunarsweep.plan/1'" in capsys.readouterr().err
+    plan.write_text(json.dumps(FAKE_PLAN | {"mission": {}}))
+    assert cp.campaign_command(str(plan), str(tmp_path / "o"), runs=2) == 2
+    assert "plan.json: mission.force_limit: missing" in capsys.readouterr().err
     plan.write_text(json.dumps(FAKE_PLAN))
     bad = tmp_path / "bad.yaml"
     bad.write_text("format: lunarsweep.campaign/1\nparameters:\n  gravity: {dist: uniform, low: 1}\n")
