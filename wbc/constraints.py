@@ -36,6 +36,7 @@ class VelocityLimits:
     def __init__(self, robot: RobotParams) -> None:
         self.upper = np.array([robot.max_speed, robot.max_yaw_rate, *robot.joint_rates])
         self.lower = -self.upper
+        self.upper_list, self.lower_list = self.upper.tolist(), self.lower.tolist()
 
 
 class JointPositionLimits:
@@ -56,17 +57,21 @@ class JointPositionLimits:
         self.rates = robot.joint_rates
         self.k = gain / dt  # [1/s]
 
-    def fill(self, q_servo: tuple[float, float, float], lb: np.ndarray, ub: np.ndarray) -> None:
-        """Intersect ``lb[2:5]``, ``ub[2:5]`` (already the speed limits) with the position bounds."""
+    def fill(
+        self, q_servo: tuple[float, float, float], lb: np.ndarray, ub: np.ndarray, speed: VelocityLimits
+    ) -> None:
+        """Write ``lb``, ``ub`` (5,): the speed limits, intersected with the boom position bounds."""
         k = self.k
+        lo_b, hi_b = speed.lower_list, speed.upper_list
+        lo_out, hi_out = lo_b[:2], hi_b[:2]
         for j in range(3):
             r = self.rates[j]
             lo = min(k * (self.lo[j] - q_servo[j]), r)  # beyond the limit: come back, at most at the rate
             hi = max(k * (self.hi[j] - q_servo[j]), -r)
-            if lo > lb[2 + j]:
-                lb[2 + j] = lo
-            if hi < ub[2 + j]:
-                ub[2 + j] = hi
+            lo_out.append(lo if lo > lo_b[2 + j] else lo_b[2 + j])
+            hi_out.append(hi if hi < hi_b[2 + j] else hi_b[2 + j])
+        lb[:] = lo_out
+        ub[:] = hi_out
 
 
 class StabilityConstraint:

@@ -260,9 +260,7 @@ class WholeBodyController:
         stab.fill(lin, G, h)
         slack = stab.slack(lin.cop)
         margin_now = stab.margin + min(slack)
-        lb[:] = self.velocity_limits.lower
-        ub[:] = self.velocity_limits.upper
-        self.joint_limits.fill(q_servo, lb, ub)
+        self.joint_limits.fill(q_servo, lb, ub, self.velocity_limits)
         # priority-2 objective; P2 is rebuilt only when a task's row matrix object or weight changes
         rows = [task.compute(ctx) for task in secondary]
         sig = tuple((id(a), task.weight) for (a, _), task in zip(rows, secondary, strict=True))
@@ -279,7 +277,7 @@ class WholeBodyController:
             q2 = q2 + lin_t @ b
         # 4. lexicographic solve
         xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
-        if xs is None or not self._feasible(xs):
+        if xs is None or not self._feasible_fast(xs, lin):
             p1 = a_top.T @ a_top + self._reg1
             q1 = -(b_top @ a_top)
             x1 = self._solve(p1, q1, G, h, None, None, lb, ub)
@@ -310,6 +308,19 @@ class WholeBodyController:
         return WbcResult(xs, achieved, True, reason, pred, margin_now, resid, self._delta, active)
 
     # ------------------------------------------------------------ helpers
+    def _feasible_fast(self, x: np.ndarray, lin: CopLinearisation, tol: float = FEASIBILITY_TOL) -> bool:
+        """:meth:`_feasible` from the stability rows' plain lists (the rows are ``±dt`` times them)."""
+        xl = x.tolist()
+        jx, jy = lin.rows
+        dt = self.dt
+        sx = dt * (jx[0] * xl[0] + jx[1] * xl[1] + jx[2] * xl[2] + jx[3] * xl[3] + jx[4] * xl[4])
+        sy = dt * (jy[0] * xl[0] + jy[1] * xl[1] + jy[2] * xl[2] + jy[3] * xl[3] + jy[4] * xl[4])
+        h0, h1, h2, h3 = self._h.tolist()
+        if sx > h0 + tol or -sx > h1 + tol or sy > h2 + tol or -sy > h3 + tol:
+            return False
+        lb, ub = self._lb.tolist(), self._ub.tolist()
+        return all(lo - tol <= v <= hi + tol for v, lo, hi in zip(xl, lb, ub, strict=True))
+
     def _feasible(self, x: np.ndarray, tol: float = FEASIBILITY_TOL) -> bool:
         """Every constraint holds to ``tol`` (plain floats: cheaper than numpy reductions here)."""
         if max((self._G @ x - self._h).tolist()) > tol:

@@ -242,14 +242,14 @@ class RobotState:
         mass = data.mass[0]
         # q̇ columns [v, ω, yaw, pitch, ext] = Pinocchio's [v_x, ω, ...]: drop column 1 (v_y) by a view.
         j_com6[:, 1] = j_com6[:, 0]
-        j_com = j_com6[:, 1:]
         # Mass growth: d(com)/d(ext) += rho (pad - com) / M.
         rho = rm.robot.linear_density
-        j_com[:, 4] += (rho / mass) * (pad - com)
+        j_com6[:, 5] += (rho / mass) * (pad - com)
         j_pad6[:3, 1] = j_pad6[:3, 0]
+        pad.flags.writeable = com.flags.writeable = False
+        j_com6.flags.writeable = j_pad6.flags.writeable = False  # views taken below inherit read-only
+        j_com = j_com6[:, 1:]
         j_tip = j_pad6[:3, 1:]
-        for a in (pad, com, j_com, j_tip):
-            a.flags.writeable = False
         self.pad, self.com, self.mass = pad, com, mass
         self.com_jacobian, self.tip_jacobian = j_com, j_tip
         self._rho = rho

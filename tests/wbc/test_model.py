@@ -138,5 +138,6 @@ def test_bad_configuration_is_refused(robot):
 
 def test_state_is_read_only(robot):
     st = RobotModel(robot, LUNAR_G).state([0, 0, 0], [0, 0, 2])
-    with pytest.raises(ValueError):
-        st.pad[0] = 1.0
+    for a in (st.pad, st.com, st.tip_jacobian, st.com_jacobian, st.compliance_jacobian):
+        with pytest.raises(ValueError):
+            a[(0,) * a.ndim] = 1.0
