@@ -14,7 +14,9 @@ solved with the same backend (DAQP). Pink solves one weighted QP; ours is a
 strict lexicographic cascade (usually one QP, see ``wbc/controller.py``).
 
 Times are wall clock (``perf_counter_ns``) per tick; the CPU time of the
-thread is printed too, since the machine may be shared. Usage::
+thread is printed too, since the machine may be shared. The backends and Pink
+run in 5 interleaved rounds (each on a fifth of the stroke) so that
+they share any background load alike. Usage::
 
     python benchmarks/wbc_tick.py [--ticks 3000]
 
@@ -194,14 +196,28 @@ def main(argv: list[str] | None = None) -> int:
     states = stroke_states(robot, args.ticks)
     warm = stroke_states(robot, 300, seed=1)
     print(f"# load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", file=sys.stderr)
-    rows = {}
-    for name in [*available(), "daqp-direct"]:
-        print(f"# timing {name} ...", file=sys.stderr)
+    names = [*available(), "daqp-direct"]
+    for name in names:  # warm-up (imports, caches)
         time_ours(robot, warm, name)
-        rows[name] = time_ours(robot, states, name)
-    print("# timing pink ...", file=sys.stderr)
     time_pink(robot, warm)
-    p_wall, p_cpu, p_q = time_pink(robot, states)
+    # Interleaved rounds: every backend and Pink see the same share of the (shared) machine's load.
+    rounds = 5
+    size = -(-len(states) // rounds)
+    chunks = [states[k * size : (k + 1) * size] for k in range(rounds)]  # consecutive ticks of the stroke
+    rows = {name: ([], [], 0.0, []) for name in names}
+    p_wall, p_cpu, p_q = [], [], []
+    for k, chunk in enumerate(chunks):
+        print(f"# round {k + 1}/{rounds}", file=sys.stderr)
+        for name in names:
+            w, c, worst, q = time_ours(robot, chunk, name)
+            acc = rows[name]
+            rows[name] = (acc[0] + w, acc[1] + c, max(acc[2], worst), acc[3] + [q])
+        w, c, q = time_pink(robot, chunk)
+        p_wall += w
+        p_cpu += c
+        p_q.append(q)
+    rows = {n: (w, c, worst, np.vstack(q)) for n, (w, c, worst, q) in rows.items()}
+    p_q = np.vstack(p_q)
     ref = rows[DEFAULT_SOLVER][3]
     print(
         f"{'backend':<16}{'median_us':>10}{'p99_us':>10}{'cpu_med_us':>11}{'max_viol':>11}{'|dq-daqp|':>11}"
