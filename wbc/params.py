@@ -86,7 +86,7 @@ class RobotParams:
         """Build from a (validated) scenario ``robot`` mapping; missing keys take defaults."""
         robot = dict(robot or {})
         kw: dict[str, object] = {}
-        for key, (default, kind, _unit) in ROBOT_KEYS.items():
+        for key, (default, _kind, _unit) in ROBOT_KEYS.items():
             value = robot.get(key, default)
             name = key[:-4] if key.endswith("_deg") else key
             if key.endswith("_deg"):
