@@ -856,11 +856,13 @@ def run_specs(
     indices: Iterable[int],
     reference: dict | None,
     runs_dir: str | Path | None = None,
+    site_gravity: float | None = None,
 ) -> list[RunSpec]:
     """The inputs of the given runs (pure function of the campaign, the plan and the reference run).
 
     Args:
         runs_dir: when given, run ``i`` writes the simulator's outputs to ``runs_dir/iiii``.
+        site_gravity: the scenario's ``site.gravity`` [m/s^2] (``gravity_scale`` multiplies it).
     """
     windows = _windows(campaign, reference or {})
     robot = plan["robot"]
@@ -868,7 +870,7 @@ def run_specs(
     for i in indices:
         params = sample_parameters(campaign, i)
         drops = sample_dropouts(campaign, i, windows)
-        pert = make_perturbation(params, drops, robot).to_dict()
+        pert = make_perturbation(params, drops, robot, site_gravity).to_dict()
         sub = str(Path(runs_dir) / f"{i:04d}") if runs_dir is not None else None
         specs.append(RunSpec(i, run_seed(campaign.seed, i), params, pert, campaign.max_strokes, sub))
     return specs
@@ -977,7 +979,8 @@ def run_campaign(
             (reference,) = list(backend.map([reference_spec(campaign, runs_dir)]))
             _write_json(state_path, want | {"reference": reference})
         if todo:
-            specs = run_specs(campaign, plan, todo, reference, runs_dir)
+            gravity = getattr(getattr(scenario, "site", None), "gravity", None)
+            specs = run_specs(campaign, plan, todo, reference, runs_dir, gravity)
             bar = ProgressBar(runs, runs - len(todo)) if progress else None
             with open(runs_path, "a", encoding="utf-8") as f:
                 for rec in backend.map(specs):

@@ -54,6 +54,7 @@ PARAMETERS: dict[str, tuple[str, str, str]] = {
     "vision_noise_scale": ("nonneg", "1", "tip estimate noise x the plan's robot.vision_noise"),
     "vision_latency": ("nonneg", "s", "tip estimate latency"),
     "gravity": ("positive", "m/s^2", "gravity of the plant"),
+    "gravity_scale": ("positive", "1", "gravity of the plant x the scenario's site.gravity"),
     "rover_mass_scale": ("positive", "1", "rover mass (without boom) x nominal"),
 }
 
@@ -63,6 +64,7 @@ _CONFLICTS = (
     ("boom_stiffness_scale", "yaw_stiffness_scale"),
     ("force_noise", "force_noise_scale"),
     ("vision_noise", "vision_noise_scale"),
+    ("gravity", "gravity_scale"),
 )
 
 DIST_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -81,7 +83,8 @@ DEFAULT_CAMPAIGN_YAML = """\
 format: lunarsweep.campaign/1
 description: >-
   Default robustness campaign: boom stiffness +-50 %, pad stiffness and friction,
-  dust, force noise x0.5-2, vision latency 0.03-0.15 s, gravity model, and a 20 %
+  dust, force noise x0.5-2, vision latency 0.03-0.15 s, gravity model (1.62 +- 0.01 m/s^2
+  on the Moon, as a scale of the site's gravity), and a 20 %
   chance of a 100 ms force-sensor dropout while the pad is in contact.
 seed: 0
 runs: 64
@@ -94,7 +97,7 @@ parameters:
   dust_friction_scale: {dist: uniform, low: 0.8, high: 1.5}
   force_noise_scale: {dist: loguniform, low: 0.5, high: 2.0}
   vision_latency: {dist: uniform, low: 0.03, high: 0.15}
-  gravity: {dist: normal, mean: 1.62, std: 0.01, low: 1.59, high: 1.65}
+  gravity_scale: {dist: normal, mean: 1.0, std: 0.006, low: 0.98, high: 1.02}
 faults:
   force_dropout: {probability: 0.2, duration: 0.1, window: contact}
 """
@@ -270,13 +273,20 @@ def sample_dropouts(
     return ((float(t0), float(fault.duration)),)
 
 
-def make_perturbation(params: dict[str, float], dropouts: tuple, robot: dict) -> PlantPerturbation:
+def make_perturbation(
+    params: dict[str, float], dropouts: tuple, robot: dict, site_gravity: float | None = None
+) -> PlantPerturbation:
     """Turn campaign parameter values into a :class:`PlantPerturbation`.
 
     Args:
         params: campaign parameter values (:data:`PARAMETERS` names).
         dropouts: force dropouts ``((t_start, duration), ...)`` [s].
         robot: the plan's resolved ``robot`` block (for ``*_noise_scale``).
+        site_gravity: the scenario's ``site.gravity`` [m/s^2] (for ``gravity_scale``).
+
+    Raises:
+        CampaignError: ``gravity_scale`` without ``site_gravity``, or a ``*_noise_scale``
+            whose base value the plan's robot block lacks.
     """
     kw: dict[str, object] = {}
     for name, value in params.items():
@@ -284,7 +294,13 @@ def make_perturbation(params: dict[str, float], dropouts: tuple, robot: dict) ->
             kw["pitch_stiffness_scale"] = kw["yaw_stiffness_scale"] = value
         elif name in ("force_noise_scale", "vision_noise_scale"):
             base = name.removesuffix("_scale")
+            if base not in robot:
+                raise CampaignError([f"plan: robot.{base}: missing; parameters.{name} scales it"])
             kw[base] = value * float(robot[base])
+        elif name == "gravity_scale":
+            if site_gravity is None:
+                raise CampaignError(["parameters.gravity_scale: needs the scenario's site.gravity"])
+            kw["gravity"] = value * float(site_gravity)
         else:
             kw[name] = value
     kw["force_dropouts"] = tuple(dropouts)

@@ -143,13 +143,14 @@ def test_default_campaign_varies_what_a_mission_engineer_does_not_know():
     assert p["pitch_stiffness_scale"].args == {"low": 0.5, "high": 1.5}
     assert p["force_noise_scale"].args == {"low": 0.5, "high": 2.0}
     assert p["vision_latency"].args == {"low": 0.03, "high": 0.15}
-    assert p["gravity"].args["mean"] == pytest.approx(1.62)
+    assert p["gravity_scale"].args["mean"] == pytest.approx(1.0)  # x site.gravity: Earth benchtops too
     for name in ("pad_friction_static", "dust_friction_scale"):
         assert name in p
     # every draw of the default campaign is a valid plant perturbation
     robot = {"force_noise": 0.05, "vision_noise": 0.005}
     for i in range(50):
-        make_perturbation(sample_parameters(c, i), (), robot)
+        pert = make_perturbation(sample_parameters(c, i), (), robot, site_gravity=1.62)
+        assert 1.58 < pert.gravity < 1.66
 
 
 @pytest.mark.parametrize(
@@ -242,11 +243,11 @@ def test_every_problem_is_reported_once_per_line(tmp_path):
 def test_campaign_file_round_trips_and_accepts_every_parameter():
     lines = ["format: lunarsweep.campaign/1", "seed: 3", "runs: 5", "parameters:"]
     for name in PARAMETERS:
-        if name in ("boom_stiffness_scale", "force_noise", "vision_noise"):
+        if name in ("boom_stiffness_scale", "force_noise", "vision_noise", "gravity"):
             continue  # each conflicts with another name of the same plant quantity
         lines.append(f"  {name}: {{dist: uniform, low: 0.5, high: 0.6}}")
     c = parse_campaign("\n".join(lines) + "\n", "c.yaml")
-    assert c.seed == 3 and c.runs == 5 and len(c.parameters) == len(PARAMETERS) - 3
+    assert c.seed == 3 and c.runs == 5 and len(c.parameters) == len(PARAMETERS) - 4
     import yaml
 
     again = parse_campaign(yaml.safe_dump(c.to_dict()), "again.yaml")
@@ -337,6 +338,13 @@ def test_parameters_map_onto_the_plant_perturbation():
     assert p.force_noise == pytest.approx(0.1) and p.vision_noise == pytest.approx(0.002)
     assert p.gravity == 1.6 and p.force_dropouts == ((3.0, 0.1),)
     assert PlantPerturbation.from_dict(p.to_dict()) == p
+    assert make_perturbation({"gravity_scale": 1.01}, (), robot, site_gravity=9.81).gravity == pytest.approx(
+        9.9081
+    )
+    with pytest.raises(CampaignError, match="gravity_scale: needs the scenario's site.gravity"):
+        make_perturbation({"gravity_scale": 1.01}, (), robot)
+    with pytest.raises(CampaignError, match=r"robot.force_noise: missing"):
+        make_perturbation({"force_noise_scale": 2.0}, (), {})
 
 
 # --------------------------------------------------------------------------- records and summary
