@@ -40,6 +40,7 @@ from planner.coverage import (
 )
 from planner.drives import DriveError, plan_drive
 from planner.field import Scenario
+from planner.order import order_stances
 from planner.reach import ReachModel
 from planner.reachtable import ReachTable, build_reach_table
 from planner.stances import generate_candidates, set_cover
@@ -60,20 +61,6 @@ EXACT_PANELS = 30
 AREA_EPS = 1e-6
 #: how many times a stance that cannot be driven to is replaced before giving up
 MAX_DRIVE_RETRIES = 25
-
-try:  # ordering is planner-drives' module
-    from planner.order import order_stances
-except ImportError:  # pragma: no cover - temporary until planner/order.py lands
-    def order_stances(start_pose, poses, turning_radius, return_to_start, seed):  # type: ignore[misc]
-        left = list(range(len(poses)))
-        out, cur = [], np.asarray(start_pose, dtype=float)[:2]
-        while left:
-            d = [float(np.hypot(*(np.asarray(poses[i])[:2] - cur))) for i in left]
-            j = left.pop(int(np.argmin(d)))
-            out.append(j)
-            cur = np.asarray(poses[j])[:2]
-        return out
-
 
 class NoPlanError(LunarsweepError):
     """No plan can be made for this scenario (the CLI exits with 1); the message says why."""
@@ -263,13 +250,16 @@ def _continuous(path: np.ndarray, yaw0: float) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- pipeline
 def plan_scenario(scenario: Scenario, seed: int = 0,
-                  progress: Callable[[str], None] | None = None) -> dict:
+                  progress: Callable[[str], None] | None = None, *, with_bound: bool = False) -> dict:
     """Plan a scenario and return the plan (``spec/plan.md``) as a JSON-ready dict.
 
     Args:
         scenario: a validated scenario (:func:`planner.scenario.load_scenario`).
         seed: seed of every random choice (drive searches).
         progress: called with one-line status messages (stderr in the CLI).
+        with_bound: on fields solved heuristically (more than :data:`EXACT_PANELS`
+            panels), also compute a lower bound on the stance count (LP relaxation or
+            Lagrangian), reported through ``progress`` and :func:`last_plan_info`.
 
     Raises:
         NoPlanError: nothing can be cleaned, or no stance can be driven to.
@@ -306,11 +296,14 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
                               f"stance, nothing to plan ({lines})")
         if loud:
             say(f"set cover: {mat.shape[0]} elements, {mat.shape[1]} candidates")
-        cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=True)
+        row_lane = np.concatenate([lanes_whole, np.array([r[0] for r in runs], dtype=np.int64)])
+        positions = np.array([scenario.panels[lanes[i].panel].center[:2] for i in row_lane]).reshape(-1, 2)
+        cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=with_bound, positions=positions)
         lower_bound = cover.lower_bound
         if loud:
-            say(f"set cover: {len(cover.chosen)} stances (lower bound {cover.lower_bound:g}, "
-                f"{'optimal' if cover.optimal else 'greedy'})")
+            bound = f"lower bound {cover.lower_bound:g}" if (cover.optimal or with_bound) else "no bound"
+            say(f"set cover: {len(cover.chosen)} stances ({bound}, "
+                f"{'optimal' if cover.optimal else 'tiled MILP'})")
         pieces = _assign(table, lanes, cover.chosen, lanes_whole, banned)
         used = sorted({p.cand for p in pieces})
         order = order_stances(tuple(start), fposes[used], robot.turning_radius, mission.return_to_start,
@@ -359,6 +352,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
                                           covered=plan.pop("_covered"))
     plan["summary"]["planning_time"] = _r(time.perf_counter() - t0)
     plan["summary"] = plan.pop("summary")  # keep "summary" last
+    if not (with_bound or n_panels <= EXACT_PANELS):
+        lower_bound = None
     if lower_bound is not None and loud:
         say(f"stances: {len(seq)} chosen, set-cover lower bound {lower_bound:g} "
             f"(gap {len(seq) - lower_bound:g})")
@@ -415,20 +410,32 @@ def _build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray
         pose = np.array([_r(v) for v in stance_pose[c]])
         ordered = _order_strokes(scenario, lanes, table, pose, by_cand[c])
         ids_here, margin_here, rows_here = [], math.inf, []
+        geo = []
         for p, rev in ordered:
             ln = lanes[p.lane]
             panel = scenario.panels[ln.panel]
             s = table.params[p.lane]
             a0, a1 = (s[p.k1], s[p.k0]) if rev else (s[p.k0], s[p.k1])
-            pa = np.array(_rv(face_point(panel, axis, ln.offset, a0)))
-            pb = np.array(_rv(face_point(panel, axis, ln.offset, a1)))
+            pa = np.round(face_point(panel, axis, ln.offset, a0), DECIMALS) + 0.0
+            pb = np.round(face_point(panel, axis, ln.offset, a1), DECIMALS) + 0.0
+            geo.append((p, ln, panel, pa, pb))
+        # one vectorised re-check of every stroke of this stance at VERIFY_STEP, from the rounded numbers
+        pts_all, nrm_all, counts = [], [], []
+        for _p, _ln, panel, pa, pb in geo:
+            n = max(1, math.ceil(float(np.linalg.norm(pb - pa)) / VERIFY_STEP))
+            pts_all.append(pa + np.linspace(0.0, 1.0, n + 1)[:, None] * (pb - pa))
+            nrm_all.append(np.broadcast_to(panel.normal, (n + 1, 3)))
+            counts.append(n + 1)
+        code_all, m_all = strict.check_reference(pose, np.vstack(pts_all), np.vstack(nrm_all),
+                                                 with_margin=True)
+        ends = np.cumsum(counts)
+        lo, hi = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+        for gi, (p, ln, panel, pa, pb) in enumerate(geo):
+            sl = slice(ends[gi] - counts[gi], ends[gi])
+            code, m = code_all[sl], m_all[sl]
             length = float(np.linalg.norm(pb - pa))
-            n = max(1, math.ceil(length / VERIFY_STEP))
-            pts = pa + np.linspace(0.0, 1.0, n + 1)[:, None] * (pb - pa)
-            code, m = strict.check_reference(pose, pts, panel.normal, with_margin=True)
-            q0 = np.array(_rv(inverse(pose, pa, robot)))
-            q1 = np.array(_rv(inverse(pose, pb, robot)))
-            lo, hi = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+            q0 = np.round(inverse(pose, pa, robot), DECIMALS) + 0.0
+            q1 = np.round(inverse(pose, pb, robot), DECIMALS) + 0.0
             if np.any(code != 0) or np.any(q0 < lo) or np.any(q0 > hi) or np.any(q1 < lo) or np.any(q1 > hi):
                 dropped += 1
                 continue
@@ -465,7 +472,7 @@ def _build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray
     drive_out = []
     drive_len = 0.0
     for (a, b), p in zip(legs, paths, strict=True):
-        p = np.array([[_r(v) for v in row] for row in p])
+        p = np.round(np.asarray(p, dtype=float), DECIMALS) + 0.0
         ep_a = start if a < 0 else stance_pose[a]
         ep_b = start if b < 0 else stance_pose[b]
         p[0] = [_r(v) for v in ep_a]

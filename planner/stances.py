@@ -31,7 +31,7 @@ from planner.field import Panel, Scenario
 #: distances of the base origin beyond the rover's clearance from the face footprint [m]
 RADIAL_STEPS = (0.0, 0.6, 1.4, 2.4, 3.5, 4.7, 6.0, 7.4)
 #: largest lateral spacing of candidates along a face [m]
-LATERAL_STEP = 1.5
+LATERAL_STEP = 3.0
 #: base heading offsets from "facing the face" [rad]
 YAW_OFFSETS = (0.0, math.radians(30.0), -math.radians(30.0))
 #: clearance between the rover's bounding circle and the face footprint [m]
@@ -40,6 +40,12 @@ CLEARANCE = 0.05
 FLAT_TILT = math.radians(1.0)
 #: exact MILP on a connected component with at most this many candidate columns
 EXACT_MAX_COLUMNS = 400
+#: relative MIP gap accepted in each tile of a large field
+TILE_GAP = 0.05
+#: weight of the "also covers rows outside the tile" tie-breaker in tiled MILPs (0: off)
+TILE_COST_EPS = 0.0
+#: largest set-cover matrix (non-zeros) whose LP relaxation is solved for the bound
+LP_MAX_NNZ = 300_000
 
 
 def _directions(panel: Panel) -> list[float]:
@@ -169,15 +175,176 @@ def lp_bound(a: sparse.csr_matrix) -> float:
     return float(res.fun)
 
 
-def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True) -> CoverResult:
+def _exact_weighted(a: sparse.csr_matrix, cost: np.ndarray, gap: float = 0.0) -> np.ndarray:
+    n = a.shape[1]
+    res = milp(c=cost, constraints=LinearConstraint(a, lb=np.ones(a.shape[0]), ub=np.inf),
+               integrality=np.ones(n), bounds=(0, 1), options={"presolve": True, "mip_rel_gap": gap})
+    if res.x is None:
+        raise RuntimeError(f"set-cover MILP failed: {res.message}")
+    return np.flatnonzero(res.x > 0.5)
+
+
+def _tiled(a: sparse.csr_matrix, positions: np.ndarray, tile: float) -> np.ndarray:
+    """Exact covers of spatial tiles in turn, then removal of redundant picks.
+
+    Tiles are squares of side ``tile`` [m] over the rows' positions, taken
+    row of tiles by row of tiles. Each tile's still uncovered rows are
+    covered exactly (MILP over every column that covers one of them); ties
+    go to columns that also cover uncovered rows outside the tile.
+    """
+    a_csr = a.tocsr()
+    a_csc = a.tocsc()
+    n_rows = a.shape[0]
+    key = np.floor(np.asarray(positions, dtype=float) / tile).astype(np.int64)
+    tiles = sorted({(int(ky), int(kx)) for kx, ky in key})
+    covered = np.zeros(n_rows, dtype=bool)
+    chosen: list[int] = []
+    for ky, kx in tiles:
+        rows = np.flatnonzero((key[:, 0] == kx) & (key[:, 1] == ky) & ~covered)
+        if not len(rows):
+            continue
+        sub = a_csr[rows]
+        cols = np.unique(sub.indices)
+        sub = sub[:, cols]
+        # how many uncovered rows elsewhere each column would also cover (tie-breaker)
+        outside = np.asarray(a_csc[:, cols][~covered].sum(axis=0)).ravel() - np.asarray(
+            sub.sum(axis=0)).ravel()
+        keep = _undominated_columns(sub, outside)
+        cols, sub, outside = cols[keep], _dedupe_rows(sub[:, keep]), outside[keep]
+        cost = np.ones(len(cols)) if TILE_COST_EPS == 0 else 1.0 - TILE_COST_EPS * outside / max(
+            1.0, float(outside.max()))
+        pick = cols[_exact_weighted(sub, cost, TILE_GAP)]
+        chosen.extend(int(c) for c in pick)
+        for c in pick:
+            covered[a_csc.indices[a_csc.indptr[c]:a_csc.indptr[c + 1]]] = True
+    return _drop_redundant(a_csc, chosen)
+
+
+def _undominated_columns(a: sparse.csr_matrix, score: np.ndarray | None = None) -> np.ndarray:
+    """Columns not dominated by another.
+
+    Column ``j`` is dominated by ``k`` when ``k`` covers every row ``j`` covers and
+    scores at least as high (``score``: a secondary objective, larger is better),
+    and is strictly better in one of the two or has a lower index. Removing
+    dominated columns changes neither the set-cover optimum nor its LP relaxation.
+    """
+    a = sparse.csc_matrix(a, dtype=np.int32)
+    a.data[:] = 1
+    size = np.diff(a.indptr)
+    prod = (a.T @ a).tocoo()
+    j, k, v = prod.row, prod.col, prod.data
+    sc = np.zeros(a.shape[1]) if score is None else np.asarray(score, dtype=float)
+    dom = ((j != k) & (v == size[j]) & (sc[k] >= sc[j])
+           & ((size[k] > size[j]) | (sc[k] > sc[j]) | (k < j)))
+    bad = np.zeros(a.shape[1], dtype=bool)
+    bad[j[dom]] = True
+    return np.flatnonzero(~bad & (size > 0))
+
+
+def _drop_redundant(a_csc: sparse.csc_matrix, chosen: list[int]) -> np.ndarray:
+    """Remove picks whose rows are all covered by other picks (last picks first)."""
+    count = np.asarray(a_csc[:, chosen].sum(axis=1)).ravel()
+    keep = list(chosen)
+    for j in reversed(chosen):
+        rows = a_csc.indices[a_csc.indptr[j]:a_csc.indptr[j + 1]]
+        if np.all(count[rows] >= 2):
+            count[rows] -= 1
+            keep.remove(j)
+    return np.asarray(sorted(keep), dtype=np.int64)
+
+
+def lagrangian_cover(a: sparse.spmatrix, iterations: int = 250, heuristic_every: int = 5
+                     ) -> tuple[np.ndarray, float]:
+    r"""Set cover by Lagrangian relaxation with a primal heuristic (after Beasley, 1990).
+
+    For multipliers :math:`u \ge 0` on the rows,
+    :math:`L(u) = \sum_i u_i + \sum_j \min(0, 1 - \sum_{i \in j} u_i)` is a lower
+    bound on the optimum (weak duality). Subgradient steps (Held-Karp, step
+    halved after 10 iterations without improvement) raise it; every
+    ``heuristic_every`` iterations the columns of negative reduced cost, completed
+    greedily (lowest reduced cost per newly covered row) and stripped of
+    redundant columns (highest reduced cost first), give a cover. Deterministic.
+
+    Returns:
+        ``(columns, lower_bound)``: the best cover found and the best bound.
+    """
+    a = sparse.csr_matrix(a, dtype=float)
+    a.data[:] = 1.0
+    a_csc = a.tocsc()
+    at = a.T.tocsr()
+    n_rows, n_cols = a.shape
+    col_size = np.maximum(1.0, np.diff(a_csc.indptr).astype(float))
+    u = np.array([np.min(1.0 / col_size[a.indices[a.indptr[r]:a.indptr[r + 1]]]) for r in range(n_rows)])
+    best_lb, best_cols = -np.inf, _greedy(a)
+    lam, stall = 2.0, 0
+    for it in range(iterations):
+        reduced = 1.0 - at @ u
+        x = reduced < 0
+        value = float(u.sum() + reduced[x].sum())
+        if value > best_lb + 1e-9:
+            best_lb, stall = value, 0
+        else:
+            stall += 1
+            if stall >= 10:
+                lam *= 0.5
+                stall = 0
+        if it % heuristic_every == 0:
+            cols = _complete_cover(a, a_csc, np.flatnonzero(x), reduced)
+            if len(cols) < len(best_cols):
+                best_cols = cols
+        if math.ceil(best_lb - 1e-6) >= len(best_cols):
+            break  # proven optimal
+        g = 1.0 - a @ x.astype(float)
+        norm = float(g @ g)
+        if norm <= 0 or lam < 1e-4:
+            break
+        u = np.maximum(0.0, u + lam * max(len(best_cols) - value, 1e-3) / norm * g)
+    return np.asarray(sorted(best_cols), dtype=np.int64), best_lb
+
+
+def _complete_cover(a: sparse.csr_matrix, a_csc: sparse.csc_matrix, start: np.ndarray,
+                    reduced: np.ndarray) -> np.ndarray:
+    """Extend ``start`` to a cover (cheapest reduced cost per new row), then drop redundant columns."""
+    n_rows = a.shape[0]
+    count = np.zeros(n_rows, dtype=np.int64)
+    chosen = list(int(c) for c in start)
+    if chosen:
+        count += np.asarray(a_csc[:, chosen].sum(axis=1)).ravel().astype(np.int64)
+    for r in np.flatnonzero(count == 0):
+        if count[r] > 0:
+            continue
+        cand = a.indices[a.indptr[r]:a.indptr[r + 1]]
+        new = np.array([np.count_nonzero(count[a_csc.indices[a_csc.indptr[c]:a_csc.indptr[c + 1]]] == 0)
+                        for c in cand], dtype=float)
+        score = (reduced[cand] - reduced.min() + 1e-3) / np.maximum(new, 1.0)
+        c = int(cand[np.lexsort((cand, score))[0]])
+        chosen.append(c)
+        count[a_csc.indices[a_csc.indptr[c]:a_csc.indptr[c + 1]]] += 1
+    # redundancy removal: highest reduced cost first
+    order = sorted(chosen, key=lambda c: (-reduced[c], c))
+    keep = set(chosen)
+    for c in order:
+        rows = a_csc.indices[a_csc.indptr[c]:a_csc.indptr[c + 1]]
+        if np.all(count[rows] >= 2):
+            count[rows] -= 1
+            keep.discard(c)
+    return np.asarray(sorted(keep), dtype=np.int64)
+
+
+def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True, positions: np.ndarray | None = None,
+              tile: float = 20.0) -> CoverResult:
     """Minimum number of columns of the 0/1 matrix ``a`` (elements x candidates) covering every row.
 
     Args:
         a: incidence, ``a[i, j] = 1`` when candidate ``j`` covers element ``i``;
             every row must have a 1.
         exact: solve every connected component with the MILP; otherwise only
-            components with at most :data:`EXACT_MAX_COLUMNS` columns.
-        with_bound: compute the LP lower bound of greedy components.
+            components with at most :data:`EXACT_MAX_COLUMNS` columns, the
+            others tile by tile (``positions`` given) or greedily.
+        with_bound: compute a lower bound for components not solved exactly
+            (LP relaxation up to :data:`LP_MAX_NNZ` non-zeros, else Lagrangian).
+        positions: (E, 2) ground position of every element [m], for tiling.
+        tile: tile side [m].
     """
     a = sparse.csr_matrix(a, dtype=float)
     a.data[:] = 1.0
@@ -196,15 +363,19 @@ def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True) -> Cover
         rows = np.flatnonzero(row_label == comp)
         cols = np.flatnonzero(col_label == comp)
         sub = a[rows][:, cols]
-        sub = _dedupe_rows(sub)
         if exact or len(cols) <= EXACT_MAX_COLUMNS:
-            pick = _exact(sub)
+            pick = _exact(_dedupe_rows(sub))
             bound += len(pick)
         else:
-            pick = _greedy(sub)
             optimal = False
+            if positions is not None:
+                pick = _tiled(sub, np.asarray(positions)[rows], tile)
+            else:
+                pick = _greedy(_dedupe_rows(sub))
             if with_bound:
-                bound += math.ceil(lp_bound(sub) - 1e-6)
+                d = _dedupe_rows(sub)
+                lb = lp_bound(d) if d.nnz <= LP_MAX_NNZ else lagrangian_cover(d)[1]
+                bound += math.ceil(lb - 1e-6)
         chosen.append(cols[pick])
     return CoverResult(np.sort(np.concatenate(chosen)), bound, optimal)
 
