@@ -717,7 +717,7 @@ def plot_summary(summary: dict, records: list[dict], path: str | Path) -> None:
     fig.suptitle(
         f"campaign seed {summary['campaign']['seed']}: {summary['recorded']}/{summary['runs']} runs, "
         f"success {succ['count']}/{summary['recorded']} ({rate}), errors {summary['errors']}; "
-        f"failures {succ['failures_by_reason'] or 'none'}",
+        "failures: " + (", ".join(f"{k} {v}" for k, v in succ["failures_by_reason"].items()) or "none"),
         fontsize=11,
     )
     fig.tight_layout()
