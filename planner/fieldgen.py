@@ -52,6 +52,7 @@ def vsat_scenario(height: float = 8.0, width: float = 4.0, keep_out: bool = Fals
     kos: tuple[KeepOut, ...] = ()
     if keep_out:
         kos = (KeepOut("lander", np.array([[-6.0, 4.0], [-3.0, 4.0], [-3.0, 7.0], [-6.0, 7.0]])),)
-    site = Site(bounds=((-10.0, 14.0), (-10.0, 10.0)), start=(-5.0, 0.0, 0.0), keep_out=kos)
+    half = max(10.0, 0.5 * width + 4.0)
+    site = Site(bounds=((-10.0, 14.0), (-half, half)), start=(-5.0, 0.0, 0.0), keep_out=kos)
     return Scenario(name="vsat-one", site=site, panels=(panel,), robot=robot or RobotParams(),
                     mission=mission or MissionParams())

@@ -58,7 +58,6 @@ def _directions(panel: Panel) -> list[float]:
 def panel_candidates(panel: Panel, footprint: tuple[float, float], mount_x: float,
                      reach: float) -> np.ndarray:
     """Candidate base poses (K, 3) in front of one face [m, m, rad]."""
-    half_diag = 0.5 * math.hypot(footprint[0], footprint[1])
     centre = panel.center[:2]
     fp = panel.footprint
     out = []
@@ -72,14 +71,16 @@ def panel_candidates(panel: Panel, footprint: tuple[float, float], mount_x: floa
         n_lat = max(1, math.ceil((hi - lo) / LATERAL_STEP - 1e-9) + 1)
         laterals = [0.5 * (lo + hi)] if hi - lo < 1e-9 else np.linspace(lo, hi, n_lat)
         face_yaw = heading + math.pi
-        r0 = front + half_diag + CLEARANCE
-        for step in RADIAL_STEPS:
-            r = r0 + step
-            if r - front - abs(mount_x) > reach:
-                continue
-            for s in laterals:
-                xy = centre + r * g + s * h
-                for dyaw in YAW_OFFSETS:
+        for dyaw in YAW_OFFSETS:
+            # extent of the turned footprint along g, so that the nearest stance just clears the face
+            depth = 0.5 * (footprint[0] * abs(math.cos(dyaw)) + footprint[1] * abs(math.sin(dyaw)))
+            r0 = front + depth + CLEARANCE
+            for step in RADIAL_STEPS:
+                r = r0 + step
+                if r - front - abs(mount_x) > reach:
+                    continue
+                for s in laterals:
+                    xy = centre + r * g + s * h
                     out.append((xy[0], xy[1], face_yaw + dyaw))
     poses = np.asarray(out, dtype=float).reshape(-1, 3)
     poses[:, 2] = (poses[:, 2] + math.pi) % (2.0 * math.pi) - math.pi
