@@ -9,13 +9,12 @@ lateral offsets
 
 .. math::
     c_i = -\tfrac{L}{2} + \tfrac{w}{2} + i\,s,\qquad
-    s = \frac{L - w}{n - 1} \le w\,(1 - o),\qquad
-    n = \Bigl\lceil \frac{L - w}{w (1 - o)} \Bigr\rceil + 1,
+    s = \frac{L - w}{n - 1} \approx w\,(1 - o),
 
 with ``L`` the lateral extent of the face, ``w`` the pad width and ``o`` the
 overlap fraction, so that the first and the last pad rectangles end exactly
-on the face edges. A face narrower than one pad gets a single stroke on its
-centre line (its rectangle clipped to the face).
+on the face edges (see :func:`lane_offsets` for the rounding of ``n``). A
+face narrower than one pad gets a single stroke on its centre line (its rectangle clipped to the face).
 
 The pad covers the rectangle of width ``w`` centred on a stroke segment,
 with no extension beyond the segment's ends (``spec/plan.md``).
@@ -34,6 +33,9 @@ from planner.field import Panel
 
 #: largest distance between two consecutive sample points of a stroke [m]
 SAMPLE_STEP = 0.05
+#: doubly covered face fraction allowed above o/(1-o) before the spacing is rounded up
+#: (o = 0.10: at most 14.1 % of a face under two pads unless the face is narrow)
+OVERLAP_SLACK = 0.03
 #: rectangle sides this close to a face edge count as on it (rounding of plan numbers) [m]
 EDGE_SNAP = 1e-5
 
@@ -66,12 +68,28 @@ def axis_extents(panel: Panel, stroke_axis: str) -> tuple[float, float]:
 
 
 def lane_offsets(lateral: float, pad_width: float, overlap: float) -> np.ndarray:
-    """Lateral centre-line offsets [m] of the strokes tiling a face of extent ``lateral``."""
+    """Lateral centre-line offsets [m] of the strokes tiling a face of extent ``lateral``.
+
+    The first and last pads end on the face edges; the lanes are equally
+    spaced. The spacing is ``pad_width·(1 − overlap)`` rounded so that a
+    whole number of gaps fits: rounded down (more overlap) unless that puts
+    more than ``o/(1-o)`` (the doubly covered fraction of exact spacing) +
+    :data:`OVERLAP_SLACK` of the face under two pads, in which case rounded up
+    (less overlap), as long as neighbours still share at least a third of
+    the configured width.
+    """
     if lateral <= pad_width:
         return np.zeros(1)
-    spacing_max = pad_width * (1.0 - overlap)
-    n_gaps = max(1, math.ceil((lateral - pad_width) / spacing_max - 1e-9))
-    return -0.5 * lateral + 0.5 * pad_width + np.arange(n_gaps + 1) * ((lateral - pad_width) / n_gaps)
+    target = pad_width * (1.0 - overlap)
+    span = lateral - pad_width
+    up = max(1, math.ceil(span / target - 1e-9))  # gaps when the spacing is rounded down
+    gaps = up
+    down = up - 1
+    if down >= 1 and span / down <= pad_width * (1.0 - overlap / 3.0):
+        twice = ((up + 1) * pad_width - lateral) / lateral  # doubly covered fraction with `up` gaps
+        if twice > overlap / (1.0 - overlap) + OVERLAP_SLACK:
+            gaps = down
+    return -0.5 * lateral + 0.5 * pad_width + np.arange(gaps + 1) * (span / gaps)
 
 
 def face_lanes(panels: tuple[Panel, ...] | list[Panel], pad_width: float, overlap: float,
