@@ -401,12 +401,24 @@ class RayBackend:
         self.name = f"ray:{address}"
         self.started = False
         if not ray.is_initialized():
-            if address == "local":
-                ray.init(
-                    num_cpus=workers, include_dashboard=False, log_to_driver=False, logging_level="ERROR"
+            try:
+                if address == "local":
+                    ray.init(
+                        num_cpus=workers, include_dashboard=False, log_to_driver=False, logging_level="ERROR"
+                    )
+                else:
+                    ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+            except Exception as exc:  # noqa: BLE001 - Ray raises ConnectionError, RuntimeError, ValueError
+                what = (
+                    "start a local Ray instance"
+                    if address == "local"
+                    else f"connect to a Ray cluster at {address}"
                 )
-            else:
-                ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+                text = str(exc).strip()
+                first = text.splitlines()[0] if text else type(exc).__name__
+                raise CampaignError(
+                    [f"--ray {address}: cannot {what} ({type(exc).__name__}: {first})"]
+                ) from exc
             self.started = True
         self.remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
         self.plan_ref, self.scen_ref = ray.put(plan), ray.put(scenario)

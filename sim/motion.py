@@ -194,7 +194,7 @@ class PathFollower:
         lookahead: pure pursuit look-ahead distance [m].
     """
 
-    def __init__(self, path, max_speed: float, max_yaw_rate: float, lookahead: float = 0.4) -> None:
+    def __init__(self, path, max_speed: float, max_yaw_rate: float, lookahead: float = 0.3) -> None:
         p = np.asarray(path, dtype=float).reshape(-1, 3)
         self.path = p
         self.v_max, self.w_max, self.look = max_speed, max_yaw_rate, lookahead

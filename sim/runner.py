@@ -43,6 +43,7 @@ from control.phases import Phase, PhaseConfig
 from control.stiffness import task_stiffness
 from control.stroke import Stroke
 from control.stroke_controller import StrokeController
+from control.tangential import TangentialGains
 from planner import timing
 from planner.coverage import coverage_areas
 from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
@@ -118,6 +119,7 @@ class MissionRunner:
         config: PlantConfig | None = None,
         controller: str = "wbc",
         wbc_every: int = 1,
+        tangential_gains: TangentialGains | None = None,
     ) -> None:
         self.plan = plan
         #: the whole-body QP runs every ``wbc_every`` control ticks (1 = every tick)
@@ -184,6 +186,7 @@ class MissionRunner:
         # default posture task would trade base motion for boom posture in the task's null space)
         self._secondary = [BaseHoldTask(weight=1.0)]
         # the planner's time model (planner.timing) sets the approach and lift-off speeds
+        self.tangential_gains = tangential_gains
         self.phase_config = PhaseConfig(
             approach_speed=timing.APPROACH_SPEED,
             liftoff_speed=timing.LIFT_SPEED,
@@ -368,7 +371,9 @@ class MissionRunner:
             self._event("abandon", "the boom met an obstacle on its way to the stroke")
             self.executed_strokes.append(entry)
             return
-        ctrl = StrokeController(stroke, self.mission, self.phase_config, t0=self.t)
+        ctrl = StrokeController(
+            stroke, self.mission, self.phase_config, gains=self.tangential_gains, t0=self.t
+        )
         ctx = _StrokeCtx(frame)
         ctx.task = TipVelocityTask(frame.n, frame.t)
         ctx.contact_threshold = max(0.1 * fd, 4.0 * self.robot.force_noise)
