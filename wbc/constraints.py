@@ -59,19 +59,30 @@ class JointPositionLimits:
 
     def fill(
         self, q_servo: tuple[float, float, float], lb: np.ndarray, ub: np.ndarray, speed: VelocityLimits
-    ) -> None:
-        """Write ``lb``, ``ub`` (5,): the speed limits, intersected with the boom position bounds."""
+    ) -> tuple[list[float], list[float]]:
+        """Write ``lb``, ``ub`` (5,): the speed limits, intersected with the boom position bounds.
+
+        Returns:
+            ``(lb, ub)`` as lists (what was written).
+        """
         k = self.k
         lo_b, hi_b = speed.lower_list, speed.upper_list
         lo_out, hi_out = lo_b[:2], hi_b[:2]
+        lo_l, hi_l, rates = self.lo, self.hi, self.rates
         for j in range(3):
-            r = self.rates[j]
-            lo = min(k * (self.lo[j] - q_servo[j]), r)  # beyond the limit: come back, at most at the rate
-            hi = max(k * (self.hi[j] - q_servo[j]), -r)
-            lo_out.append(lo if lo > lo_b[2 + j] else lo_b[2 + j])
-            hi_out.append(hi if hi < hi_b[2 + j] else hi_b[2 + j])
+            r = rates[j]
+            lo = k * (lo_l[j] - q_servo[j])
+            if lo > r:  # beyond the limit: come back, at most at the rate
+                lo = r
+            hi = k * (hi_l[j] - q_servo[j])
+            if hi < -r:
+                hi = -r
+            s_lo, s_hi = lo_b[2 + j], hi_b[2 + j]
+            lo_out.append(lo if lo > s_lo else s_lo)
+            hi_out.append(hi if hi < s_hi else s_hi)
         lb[:] = lo_out
         ub[:] = hi_out
+        return lo_out, hi_out
 
 
 class StabilityConstraint:
@@ -97,13 +108,30 @@ class StabilityConstraint:
         cx, cy = float(cop[0]), float(cop[1])
         return self.hx - cx, self.hx + cx, self.hy - cy, self.hy + cy
 
-    def fill(self, lin: CopLinearisation, G: np.ndarray, h: np.ndarray) -> None:  # noqa: N803 - QP notation
-        """Rows ``G q̇ ≤ h`` (G: (4, 5), h: (4,)), written in place."""
+    def fill(self, lin: CopLinearisation, G: np.ndarray, h: np.ndarray) -> tuple[float, float, float, float]:  # noqa: N803 - QP notation
+        """Rows ``G q̇ ≤ h`` (G: (4, 5), h: (4,)), written in place.
+
+        Returns:
+            :meth:`slack` of the linearisation's CoP now (before the clip at zero that ``h`` gets).
+        """
         dt = self.dt
-        jx, jy = lin.rows
-        px, py = [dt * v for v in jx], [dt * v for v in jy]
-        G[:] = (px, [-v for v in px], py, [-v for v in py])
-        s = self.slack(lin.cop)
-        self.violated = min(s) < 0.0
-        for k in range(4):
-            h[k] = s[k] if s[k] > 0.0 else 0.0  # violated now: forbid only making it worse
+        (a0, a1, a2, a3, a4), (b0, b1, b2, b3, b4) = lin.rows
+        a0, a1, a2, a3, a4 = dt * a0, dt * a1, dt * a2, dt * a3, dt * a4
+        b0, b1, b2, b3, b4 = dt * b0, dt * b1, dt * b2, dt * b3, dt * b4
+        G[:] = (
+            (a0, a1, a2, a3, a4),
+            (-a0, -a1, -a2, -a3, -a4),
+            (b0, b1, b2, b3, b4),
+            (-b0, -b1, -b2, -b3, -b4),
+        )
+        cx, cy = lin.cop
+        s = s0, s1, s2, s3 = self.hx - cx, self.hx + cx, self.hy - cy, self.hy + cy  # self.slack(lin.cop)
+        self.violated = s0 < 0.0 or s1 < 0.0 or s2 < 0.0 or s3 < 0.0
+        # violated now: forbid only making it worse
+        h[:] = (
+            s0 if s0 > 0.0 else 0.0,
+            s1 if s1 > 0.0 else 0.0,
+            s2 if s2 > 0.0 else 0.0,
+            s3 if s3 > 0.0 else 0.0,
+        )
+        return s

@@ -38,7 +38,7 @@ from typing import NamedTuple
 import numpy as np
 
 from wbc.constraints import BOUND_NAMES, EDGE_NAMES, JointPositionLimits, StabilityConstraint, VelocityLimits
-from wbc.cop import CopLinearisation, linearise_cop
+from wbc.cop import CopLinearisation, linearise_rows
 from wbc.deflection import MAX_DEFLECTION, _newton, deflect
 from wbc.errors import WbcError
 from wbc.model import QDOT_NAMES, RobotModel, RobotState
@@ -172,6 +172,8 @@ class WholeBodyController:
         self._zeros5 = np.zeros(5)
         self.last_linearisation: CopLinearisation | None = None
         self.last_state: RobotState | None = None
+        # kinematics in closed form (RobotModel.closed_form_state); False: Pinocchio's, the reference
+        self._closed_form = True
 
     def reset(self) -> None:
         """Forget the deflection warm start (e.g. after a jump in the sensed state)."""
@@ -196,17 +198,38 @@ class WholeBodyController:
     def _fail(self, reason: str, top: Task | None, margin: float = -math.inf, m: int = 3) -> WbcResult:
         return WbcResult(np.zeros(5), np.zeros(m), False, reason, -math.inf, margin, math.inf, self._delta)
 
+    def _kinematics(
+        self, x: float, y: float, th: float, ya: float, pa: float, ext: float
+    ) -> tuple[RobotState, Sequence[float], Sequence[float], list, list]:
+        """State at the actual configuration, with its pad, CoM and Jacobians as plain floats."""
+        if self._closed_form:
+            state, jt, jc = self.model.closed_form_state(x, y, th, ya, pa, ext)
+            pad, com = state._lists[0], state._lists[1]
+            return state, pad, com, jt, jc
+        state = RobotState(self.model, (x, y, th), (ya, pa, ext))  # Pinocchio (the reference)
+        return (
+            state,
+            state.pad.tolist(),
+            state.com.tolist(),
+            state.tip_jacobian.tolist(),
+            state.com_jacobian.tolist(),
+        )
+
     def _step(self, sensed: SensedState, top: Task, secondary: Sequence[Task]) -> WbcResult:
+        # Plain floats and lists wherever numpy's per-call overhead would cost more than the arithmetic
+        # (benchmarks/wbc_tick.py); numpy arrays only where the API hands them out or the solver reads them.
         robot, g, dt = self.robot, self.gravity, self.dt
         x, y, th = sensed.base_pose
         qy, qp, qe = sensed.q_boom
         fx, fy, fz = sensed.wrist_force
         x, y, th, qy, qp, qe = float(x), float(y), float(th), float(qy), float(qp), float(qe)
         fx, fy, fz = float(fx), float(fy), float(fz)
-        if not all(map(math.isfinite, (x, y, th, qy, qp, qe, fx, fy, fz))):
+        # a finite sum has finite terms (a sum that overflows falls through to the term-wise check)
+        if not math.isfinite(x + y + th + qy + qp + qe + fx + fy + fz) and not all(
+            map(math.isfinite, (x, y, th, qy, qp, qe, fx, fy, fz))
+        ):
             return self._fail(f"non-finite sensed state: {sensed!r}", top)
-        f = self._f
-        f[0], f[1], f[2] = fx, fy, fz
+        f = (fx, fy, fz)
         pose = (x, y, th)
         q_servo = (qy, qp, qe)
         # 1. deflection (warm start), then kinematics at the actual configuration
@@ -237,7 +260,8 @@ class WholeBodyController:
             self._delta = (dy, dp)
         else:
             dy = dp = 0.0
-        state = RobotState(self.model, pose, (qy + dy, qp + dp, qe))
+        q_act = (qy + dy, qp + dp, qe)
+        state, pad, com, jt, jc = self._kinematics(x, y, th, q_act[0], q_act[1], qe)
         self.last_state = state
         ctx = TickContext(state, q_servo, pose, robot, dt)
         # 2. tasks
@@ -245,9 +269,11 @@ class WholeBodyController:
         normal = getattr(top, "normal", None)
         if normal is None:
             fn = math.sqrt(fx * fx + fy * fy + fz * fz)
-            normal = f / fn if fn > CONTACT_FORCE else None
+            normal = (fx / fn, fy / fn, fz / fn) if fn > CONTACT_FORCE else None
         # 3. constraints
-        lin = linearise_cop(state, f, robot, g, normal, self.deflected, torques)
+        lin = linearise_rows(
+            pose, q_act, state.mass, com, pad, jt, jc, f, robot, g, normal, self.deflected, torques
+        )
         self.last_linearisation = lin
         if not lin.denominator > 0.0:
             return self._fail(
@@ -257,13 +283,12 @@ class WholeBodyController:
             )
         G, h, lb, ub = self._G, self._h, self._lb, self._ub
         stab = self.stability
-        stab.fill(lin, G, h)
-        slack = stab.slack(lin.cop)
+        slack = stab.fill(lin, G, h)
         margin_now = stab.margin + min(slack)
-        self.joint_limits.fill(q_servo, lb, ub, self.velocity_limits)
+        bounds = self.joint_limits.fill(q_servo, lb, ub, self.velocity_limits)
         # priority-2 objective; P2 is rebuilt only when a task's row matrix object or weight changes
         rows = [task.compute(ctx) for task in secondary]
-        sig = tuple((id(a), task.weight) for (a, _), task in zip(rows, secondary, strict=True))
+        sig = tuple([(id(a), task.weight) for (a, _), task in zip(rows, secondary, strict=True)])
         if sig != self._p2_sig:
             p2 = self.regularisation * self._eye
             self._p2_lin = []
@@ -273,11 +298,14 @@ class WholeBodyController:
             self._p2, self._p2_sig, self._p2_rows = p2, sig, [a for a, _ in rows]  # keep the arrays alive
         p2 = self._p2
         q2 = self._zeros5
-        for lin_t, (_, b) in zip(self._p2_lin, rows, strict=True):
-            q2 = q2 + lin_t @ b
+        for k, (lin_t, (_, b)) in enumerate(zip(self._p2_lin, rows, strict=True)):
+            if k == 0:
+                q2 = lin_t @ b  # = 0 + lin_t @ b, exactly
+            else:
+                q2 += lin_t @ b
         # 4. lexicographic solve
         xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
-        if xs is None or not self._feasible_fast(xs, lin):
+        if xs is None or not self._feasible_fast(xs, lin, bounds):
             p1 = a_top.T @ a_top + self._reg1
             q1 = -(b_top @ a_top)
             x1 = self._solve(p1, q1, G, h, None, None, lb, ub)
@@ -289,12 +317,13 @@ class WholeBodyController:
         achieved = a_top @ xs
         r = achieved - b_top
         resid = math.sqrt(float(r @ r))
-        xl = xs.tolist()
+        x0, x1_, x2, x3, x4 = xs.tolist()
         jx, jy = lin.rows
         c0 = lin.cop
-        cx1 = c0[0] + dt * (jx[0] * xl[0] + jx[1] * xl[1] + jx[2] * xl[2] + jx[3] * xl[3] + jx[4] * xl[4])
-        cy1 = c0[1] + dt * (jy[0] * xl[0] + jy[1] * xl[1] + jy[2] * xl[2] + jy[3] * xl[3] + jy[4] * xl[4])
-        pred = stab.margin + min(stab.slack((cx1, cy1)))
+        cx1 = c0[0] + dt * (jx[0] * x0 + jx[1] * x1_ + jx[2] * x2 + jx[3] * x3 + jx[4] * x4)
+        cy1 = c0[1] + dt * (jy[0] * x0 + jy[1] * x1_ + jy[2] * x2 + jy[3] * x3 + jy[4] * x4)
+        hx, hy = stab.hx, stab.hy
+        pred = stab.margin + min(hx - cx1, hx + cx1, hy - cy1, hy + cy1)  # min(stab.slack((cx1, cy1)))
         reason, active = "", ()
         if resid > RESIDUAL_TOL or stab.violated:
             active = self._active(xs)
@@ -308,18 +337,28 @@ class WholeBodyController:
         return WbcResult(xs, achieved, True, reason, pred, margin_now, resid, self._delta, active)
 
     # ------------------------------------------------------------ helpers
-    def _feasible_fast(self, x: np.ndarray, lin: CopLinearisation, tol: float = FEASIBILITY_TOL) -> bool:
-        """:meth:`_feasible` from the stability rows' plain lists (the rows are ``±dt`` times them)."""
-        xl = x.tolist()
+    def _feasible_fast(
+        self,
+        x: np.ndarray,
+        lin: CopLinearisation,
+        bounds: tuple[list[float], list[float]] | None = None,
+        tol: float = FEASIBILITY_TOL,
+    ) -> bool:
+        """:meth:`_feasible` from the stability rows' plain lists (the rows are ``±dt`` times them) and the
+        bounds ``(lb, ub)`` as lists (default: read from the arrays)."""
+        x0, x1, x2, x3, x4 = xl = x.tolist()
         jx, jy = lin.rows
         dt = self.dt
-        sx = dt * (jx[0] * xl[0] + jx[1] * xl[1] + jx[2] * xl[2] + jx[3] * xl[3] + jx[4] * xl[4])
-        sy = dt * (jy[0] * xl[0] + jy[1] * xl[1] + jy[2] * xl[2] + jy[3] * xl[3] + jy[4] * xl[4])
+        sx = dt * (jx[0] * x0 + jx[1] * x1 + jx[2] * x2 + jx[3] * x3 + jx[4] * x4)
+        sy = dt * (jy[0] * x0 + jy[1] * x1 + jy[2] * x2 + jy[3] * x3 + jy[4] * x4)
         h0, h1, h2, h3 = self._h.tolist()
         if sx > h0 + tol or -sx > h1 + tol or sy > h2 + tol or -sy > h3 + tol:
             return False
-        lb, ub = self._lb.tolist(), self._ub.tolist()
-        return all(lo - tol <= v <= hi + tol for v, lo, hi in zip(xl, lb, ub, strict=True))
+        lb, ub = (self._lb.tolist(), self._ub.tolist()) if bounds is None else bounds
+        for v, lo, hi in zip(xl, lb, ub, strict=True):
+            if not lo - tol <= v <= hi + tol:
+                return False
+        return True
 
     def _feasible(self, x: np.ndarray, tol: float = FEASIBILITY_TOL) -> bool:
         """Every constraint holds to ``tol`` (plain floats: cheaper than numpy reductions here)."""

@@ -117,38 +117,60 @@ def _newton(
     psi_s: float,
     th_s: float,
     ext: float,
-    f: np.ndarray,
+    f: np.ndarray | tuple,
     robot: RobotParams,
     gravity: float,
     d0: tuple[float, float],
     max_iter: int,
 ) -> tuple[float, float, bool, int, float, tuple]:
-    """Newton on K δ = τ(q_s + δ); returns (δ_yaw, δ_pitch, converged, iterations, residual, torques at δ)."""
+    """Newton on K δ = τ(q_s + δ); returns (δ_yaw, δ_pitch, converged, iterations, residual, torques at δ).
+
+    :func:`boom_torques` inlined (the same arithmetic, in the same order, so the iterates are
+    bit-identical to calling it): this runs every control tick.
+    """
     ky, kp = robot.yaw_stiffness, robot.pitch_stiffness
     tol = TOL * max(ky, kp)
+    fx, fy, fz = float(f[0]), float(f[1]), float(f[2])
+    rho, mt = robot.linear_density, robot.tip_mass
+    ga = gravity * (rho * ext * ext * 0.5 + mt * ext)  # g A [N m]
+    cos, sin, hypot, isfinite = math.cos, math.sin, math.hypot, math.isfinite
     dy, dp = d0
     res = math.inf
     t = ()
-    for it in range(max_iter + 1):
-        t = boom_torques(psi_s + dy, th_s + dp, ext, f, robot, gravity)
-        t_y, t_p, h_yy, h_yp, h_pp, _, _ = t
+    it = 0
+    for it in range(max_iter + 1):  # noqa: B007 - `it` is returned
+        psi, theta = psi_s + dy, th_s + dp
+        cp, sp = cos(psi), sin(psi)
+        ct, st = cos(theta), sin(theta)
+        lat = -sp * fx + cp * fy
+        rad = cp * fx + sp * fy
+        e_ct = ext * ct
+        t_y = e_ct * lat
+        t_p = ext * (-st * rad + ct * fz) - ga * ct
+        h_yy = -e_ct * rad
+        h_yp = -ext * st * lat
+        h_pp = ext * (-ct * rad - st * fz) + ga * st
         r_y, r_p = ky * dy - t_y, kp * dp - t_p
-        res = math.hypot(r_y, r_p)
+        res = hypot(r_y, r_p)
         if res <= tol:
-            return dy, dp, True, it, res, t
+            d_th_e = -st * rad + ct * fz - gravity * (rho * ext + mt) * ct
+            return dy, dp, True, it, res, (t_y, t_p, h_yy, h_yp, h_pp, ct * lat, d_th_e)
         if it == max_iter:
+            t = (t_y, t_p, h_yy, h_yp, h_pp, ct * lat, -st * rad + ct * fz - gravity * (rho * ext + mt) * ct)
             break
         a11, a12, a22 = ky - h_yy, -h_yp, kp - h_pp
         det = a11 * a22 - a12 * a12
-        if det == 0.0 or not math.isfinite(det):
+        if det == 0.0 or not isfinite(det):
+            t = (t_y, t_p, h_yy, h_yp, h_pp, ct * lat, -st * rad + ct * fz - gravity * (rho * ext + mt) * ct)
             break
         sy = -(a22 * r_y - a12 * r_p) / det
-        sp = -(-a12 * r_y + a11 * r_p) / det
-        n = math.hypot(sy, sp)
+        sp_ = -(-a12 * r_y + a11 * r_p) / det
+        n = hypot(sy, sp_)
         if n > MAX_STEP:
-            sy, sp = sy * MAX_STEP / n, sp * MAX_STEP / n
-        dy, dp = dy + sy, dp + sp
-        if not (math.isfinite(dy) and math.isfinite(dp)) or abs(dp) > 2 * math.pi or abs(dy) > 2 * math.pi:
+            sy, sp_ = sy * MAX_STEP / n, sp_ * MAX_STEP / n
+        dy, dp = dy + sy, dp + sp_
+        if not (isfinite(dy) and isfinite(dp)) or abs(dp) > 2 * math.pi or abs(dy) > 2 * math.pi:
+            t = (t_y, t_p, h_yy, h_yp, h_pp, ct * lat, -st * rad + ct * fz - gravity * (rho * ext + mt) * ct)
             break
     return dy, dp, False, it, res, t
 

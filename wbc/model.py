@@ -186,6 +186,67 @@ class RobotModel:
         """Forward kinematics at ``(base_pose, q_boom)``: a :class:`RobotState`."""
         return RobotState(self, base_pose, q_boom)
 
+    def closed_form_state(
+        self, x: float, y: float, th: float, yaw: float, pitch: float, ext: float
+    ) -> tuple[RobotState, list[list[float]], list[list[float]]]:
+        r"""The :class:`RobotState` at finite floats ``(x, y, θ)``, ``(yaw, pitch, ext)``, in closed form.
+
+        The control tick's kinematics: the same quantities as Pinocchio's (``RobotState(self, ...)``;
+        equal to rounding, ``tests/wbc/test_fast_path.py``) from the RRP geometry, without
+        Pinocchio's per-call overhead (the model is tiny; Python's overhead is the cost). With
+        ``ψ = θ + yaw``, the boom direction ``d = (cos pitch cos ψ, cos pitch sin ψ, sin pitch)``,
+        the pivot ``p_0 = b + R_WB mount``, the pad ``p = p_0 + e d`` and
+        ``A = ρ e²/2 + m_t e`` (the boom's first moment about the pivot per unit of mass-weighted
+        lever): the pad columns are ``[R x̂, ẑ × (p − b), e ∂d/∂ψ, e ∂d/∂pitch, d]``, the CoM
+        columns ``[R x̂, ẑ × (c − b), A/M ∂d/∂ψ, A/M ∂d/∂pitch, (ρ (p − c) + m_t d)/M]``
+        (mass growth included). Pinocchio's ``data`` is not touched.
+
+        Returns:
+            ``(state, tip_rows, com_rows)``: the state and its two Jacobians as lists of 3 rows of 5.
+        """
+        robot = self.robot
+        c, s = math.cos(th), math.sin(th)
+        mx, my, mz = robot.mount
+        bx, by, bz = robot.com
+        psi = th + yaw
+        cp, sp = math.cos(psi), math.sin(psi)
+        ct, st = math.cos(pitch), math.sin(pitch)
+        dx, dy, dz = ct * cp, ct * sp, st
+        ox, oy = x + c * mx - s * my, y + s * mx + c * my  # pivot
+        px, py, pz = ox + ext * dx, oy + ext * dy, mz + ext * dz  # pad
+        rho, mt, mb = robot.linear_density, robot.tip_mass, robot.mass
+        m_boom = rho * ext
+        mass = mb + m_boom + mt
+        hb = 0.5 * ext
+        cx = (mb * (x + c * bx - s * by) + m_boom * (ox + hb * dx) + mt * px) / mass
+        cy = (mb * (y + s * bx + c * by) + m_boom * (oy + hb * dy) + mt * py) / mass
+        cz = (mb * bz + m_boom * (mz + hb * dz) + mt * pz) / mass
+        a = (m_boom * hb + mt * ext) / mass  # [m] CoM lever of the boom per unit of d
+        sx, sy = -st * cp, -st * sp  # ∂d/∂pitch (x, y); z: ct
+        gx, gy, gz = (
+            (rho * (px - cx) + mt * dx) / mass,
+            (rho * (py - cy) + mt * dy) / mass,
+            (rho * (pz - cz) + mt * dz) / mass,
+        )
+        jt = [
+            [c, y - py, -ext * dy, ext * sx, dx],
+            [s, px - x, ext * dx, ext * sy, dy],
+            [0.0, 0.0, 0.0, ext * ct, dz],
+        ]
+        jc = [
+            [c, y - cy, -a * dy, a * sx, gx],
+            [s, cx - x, a * dx, a * sy, gy],
+            [0.0, 0.0, 0.0, a * ct, gz],
+        ]
+        st_ = _ClosedFormState.__new__(_ClosedFormState)
+        st_._lists = ((px, py, pz), (cx, cy, cz), jt, jc)
+        st_._pad = st_._com = st_._tip = st_._jcom = None
+        st_.mass = mass
+        st_._rho, st_._mount = rho, robot.mount
+        st_.base_pose = (x, y, th)
+        st_.q_boom = (yaw, pitch, ext)
+        return st_, jt, jc
+
 
 class RobotState:
     r"""Kinematics computed once at one configuration (read-only afterwards).
@@ -286,3 +347,44 @@ class RobotState:
         j = self.mass * self.com_jacobian
         j[:, 4] += self._rho * self.com
         return j
+
+
+def _read_only(a: list | tuple) -> np.ndarray:
+    out = np.array(a)
+    out.flags.writeable = False
+    return out
+
+
+class _ClosedFormState(RobotState):
+    """A :class:`RobotState` from :meth:`RobotModel.closed_form_state`: its arrays are made on first use
+    (a control tick reads a few of them; making a numpy array costs more than computing its values)."""
+
+    __slots__ = ("_lists", "_pad", "_com", "_tip", "_jcom")
+
+    @property
+    def pad(self) -> np.ndarray:  # type: ignore[override]
+        """Pad contact point (3,) [m]."""
+        if self._pad is None:
+            self._pad = _read_only(self._lists[0])
+        return self._pad
+
+    @property
+    def com(self) -> np.ndarray:  # type: ignore[override]
+        """Centre of mass of the whole robot (3,) [m]."""
+        if self._com is None:
+            self._com = _read_only(self._lists[1])
+        return self._com
+
+    @property
+    def tip_jacobian(self) -> np.ndarray:  # type: ignore[override]
+        """``∂pad/∂q̇`` (3, 5)."""
+        if self._tip is None:
+            self._tip = _read_only(self._lists[2])
+        return self._tip
+
+    @property
+    def com_jacobian(self) -> np.ndarray:  # type: ignore[override]
+        """``∂com/∂q̇`` (3, 5), mass-growth term included."""
+        if self._jcom is None:
+            self._jcom = _read_only(self._lists[3])
+        return self._jcom

@@ -10,6 +10,13 @@ and returns ``x`` or ``None`` (infeasible, failed, or not finite). Tolerances ar
 set so that the solutions meet the constraints to 1e-8 (the controller checks
 it anyway). ``benchmarks/wbc_tick.py`` measures them side by side; the default
 is the fastest one measured there (DAQP).
+
+The default backend calls DAQP's own ``daqp.solve`` with the very arrays that
+qpsolvers' DAQP interface would build (box bounds first, then ``G x ≤ h``,
+then ``A x = b``; same settings), written into buffers kept between calls:
+the same solution, without qpsolvers' per-call layer (its ``Problem`` and
+``Solution`` objects and fresh arrays cost about as much as the solve). The
+other backends go through qpsolvers.
 """
 
 from __future__ import annotations
@@ -63,6 +70,15 @@ def get_backend(name: str) -> QpFunction:
             f"QP solver {name!r} is not installed; install it with `pip install qpsolvers[{name}]` "
             f"or choose one of {available()}"
         )
+    if name == "daqp":
+        return _safe(_daqp_direct(BACKENDS[name][1]), name)
+    return _qpsolvers_backend(name)
+
+
+def _qpsolvers_backend(name: str) -> QpFunction:
+    """Backend ``name`` through qpsolvers' interface (for ``daqp``: the reference of the direct call)."""
+    import qpsolvers
+
     _, settings, sparse = BACKENDS[name]
     import importlib
 
@@ -91,6 +107,12 @@ def get_backend(name: str) -> QpFunction:
             sol = fun(problem, **settings)
             return sol.x if sol.found else None
 
+    return _safe(solve, name)
+
+
+def _safe(solve: QpFunction, name: str) -> QpFunction:
+    """``solve`` that returns ``None`` instead of raising or returning a non-finite ``x``."""
+
     def safe(P, q, G, h, A, b, lb, ub):  # noqa: N803 - QP notation
         try:
             x = solve(P, q, G, h, A, b, lb, ub)
@@ -102,3 +124,43 @@ def get_backend(name: str) -> QpFunction:
 
     safe.__name__ = f"solve_{name}"
     return safe
+
+
+def _daqp_direct(settings: dict) -> QpFunction:
+    """DAQP's ``daqp.solve`` on the arrays qpsolvers' ``daqp_solve_problem`` builds, in reused buffers."""
+    from ctypes import c_int
+
+    import daqp
+
+    primal_tol, dual_tol = settings["primal_tol"], settings["dual_tol"]
+    if set(settings) != {"primal_tol", "dual_tol"}:
+        raise WbcError(f"the direct DAQP call takes primal_tol and dual_tol only, got {sorted(settings)}")
+    buffers: dict[tuple[int, int, int, int], tuple] = {}
+    solve_qp = daqp.solve
+
+    def solve(P, q, G, h, A, b, lb, ub):  # noqa: N803 - QP notation
+        n = q.shape[0]
+        mi = 0 if G is None else G.shape[0]
+        me = 0 if A is None else A.shape[0]
+        ms = ub.shape[0] if ub is not None else (lb.shape[0] if lb is not None else 0)
+        key = (n, ms, mi, me)
+        buf = buffers.get(key)
+        if buf is None:
+            m = ms + mi + me
+            sense = np.zeros(m, dtype=c_int)
+            sense[ms + mi :] = 5  # equality rows
+            buf = buffers[key] = (np.empty((mi + me, n)), np.empty(m), np.full(m, -1e30), sense)
+        a_tot, bupper, blower, sense = buf
+        if ms:
+            bupper[:ms] = 1e30 if ub is None else ub
+            blower[:ms] = -1e30 if lb is None else lb
+        if mi:
+            a_tot[:mi] = G
+            bupper[ms : ms + mi] = h
+        if me:
+            a_tot[mi:] = A
+            bupper[ms + mi :] = b
+        x, _, flag, _ = solve_qp(P, q, a_tot, bupper, blower, sense, primal_tol=primal_tol, dual_tol=dual_tol)
+        return x if flag > 0 else None
+
+    return solve
