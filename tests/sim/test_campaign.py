@@ -577,6 +577,25 @@ def test_campaign_command_reports_bad_input_with_exit_2(tmp_path, capsys, monkey
     assert "pip install 'lunarsweep[ray]'" in err and "sha256" not in err
 
 
+def test_a_ray_cluster_that_cannot_be_reached_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    import types
+
+    def init(**kw):
+        raise ConnectionError("Failed to connect to Ray cluster at 127.0.0.1:1\nmore detail")
+
+    monkeypatch.setitem(sys.modules, "ray", types.SimpleNamespace(is_initialized=lambda: False, init=init))
+    sha = hashlib.sha256(TINY.read_bytes()).hexdigest()
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(FAKE_PLAN | {"scenario": {"name": "campaign-tiny", "sha256": sha}}))
+    (tmp_path / "scenario.yaml").write_bytes(TINY.read_bytes())
+    assert cp.campaign_command(str(plan), str(tmp_path / "o"), runs=2, ray_address="127.0.0.1:1") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "--ray 127.0.0.1:1: cannot connect to a Ray cluster at 127.0.0.1:1 "
+        "(ConnectionError: Failed to connect to Ray cluster at 127.0.0.1:1)"
+    ]
+
+
 # --------------------------------------------------------------------------- the real simulator
 
 
