@@ -51,7 +51,7 @@ STICTION = (
     "boom up (tangential stiffness k/e^2 ~ 3 N/m at 8 m), then it breaks away"
 )
 KNOWN_GAPS = {
-    ("vsat_strip", "peak"): "1.21 N at sweep start (1 N asked): " + STICTION,
+    ("vsat_strip", "peak"): "1.23 N at sweep start (1 N asked): " + STICTION,
     (
         "vsat_strip",
         "time",
@@ -62,9 +62,9 @@ KNOWN_GAPS = {
     ("tilted_row", "time"): "+10.2 % (10 % asked): lift-off unwinds the boom preload, approach bounces",
     ("keepout_drive", "ran"): "the stroke is aborted: at 8.2 m the stuck pad breaks away, shoots ahead and "
     "contact chatters (approach/settle) until the retract: " + STICTION,
-    ("keepout_drive", "coverage"): "0.82 of the face: the aborted stroke",
-    ("keepout_drive", "rms"): "0.556 N: the contact chatter of the aborted stroke",
-    ("keepout_drive", "time"): "+12.8 %: the contact chatter and the preload",
+    ("keepout_drive", "coverage"): "0.81 of the face: the aborted stroke",
+    ("keepout_drive", "rms"): "0.557 N: the contact chatter of the aborted stroke",
+    ("keepout_drive", "time"): "+12.6 %: the contact chatter and the preload",
 }
 
 
