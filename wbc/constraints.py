@@ -67,19 +67,18 @@ class JointPositionLimits:
         """
         k = self.k
         lo_b, hi_b = speed.lower_list, speed.upper_list
-        lo_out, hi_out = lo_b[:2], hi_b[:2]
-        lo_l, hi_l, rates = self.lo, self.hi, self.rates
-        for j in range(3):
-            r = rates[j]
-            lo = k * (lo_l[j] - q_servo[j])
-            if lo > r:  # beyond the limit: come back, at most at the rate
-                lo = r
-            hi = k * (hi_l[j] - q_servo[j])
-            if hi < -r:
-                hi = -r
-            s_lo, s_hi = lo_b[2 + j], hi_b[2 + j]
-            lo_out.append(lo if lo > s_lo else s_lo)
-            hi_out.append(hi if hi < s_hi else s_hi)
+        (l0, l1, l2), (u0, u1, u2), (r0, r1, r2) = self.lo, self.hi, self.rates
+        q0, q1, q2 = q_servo
+        # min(k (lo - q), rate) (beyond the limit: come back, at most at the rate), then the speed limit
+        a0, a1, a2 = k * (l0 - q0), k * (l1 - q1), k * (l2 - q2)
+        a0, a1, a2 = r0 if a0 > r0 else a0, r1 if a1 > r1 else a1, r2 if a2 > r2 else a2
+        s0, s1, s2 = lo_b[2], lo_b[3], lo_b[4]
+        lo_out = [lo_b[0], lo_b[1], a0 if a0 > s0 else s0, a1 if a1 > s1 else s1, a2 if a2 > s2 else s2]
+        # max(k (hi - q), -rate), then the speed limit
+        a0, a1, a2 = k * (u0 - q0), k * (u1 - q1), k * (u2 - q2)
+        a0, a1, a2 = -r0 if a0 < -r0 else a0, -r1 if a1 < -r1 else a1, -r2 if a2 < -r2 else a2
+        s0, s1, s2 = hi_b[2], hi_b[3], hi_b[4]
+        hi_out = [hi_b[0], hi_b[1], a0 if a0 < s0 else s0, a1 if a1 < s1 else s1, a2 if a2 < s2 else s2]
         lb[:] = lo_out
         ub[:] = hi_out
         return lo_out, hi_out

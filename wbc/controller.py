@@ -169,6 +169,9 @@ class WholeBodyController:
         self._p2 = self.regularisation * np.eye(5)
         self._p2_lin: list[np.ndarray] = []
         self._p2_rows: list[np.ndarray] = []
+        self._p2_slices: list[slice] = []
+        self._p2_lin_all = np.zeros((5, 0))
+        self._p2_b = np.zeros(0)
         self._zeros5 = np.zeros(5)
         self.last_linearisation: CopLinearisation | None = None
         self.last_state: RobotState | None = None
@@ -292,17 +295,22 @@ class WholeBodyController:
         if sig != self._p2_sig:
             p2 = self.regularisation * self._eye
             self._p2_lin = []
+            self._p2_slices = []
+            m = 0
             for (a, _), task in zip(rows, secondary, strict=True):
                 p2 = p2 + task.weight * (a.T @ a)
                 self._p2_lin.append(-task.weight * a.T)
+                self._p2_slices.append(slice(m, m + a.shape[0]))
+                m += a.shape[0]
+            # q2 = sum_k -w_k A_k^T b_k as one product: [-w_1 A_1^T, ...] @ [b_1; ...]
+            self._p2_lin_all = np.hstack(self._p2_lin) if self._p2_lin else np.zeros((5, 0))
+            self._p2_b = np.zeros(m)
             self._p2, self._p2_sig, self._p2_rows = p2, sig, [a for a, _ in rows]  # keep the arrays alive
         p2 = self._p2
-        q2 = self._zeros5
-        for k, (lin_t, (_, b)) in enumerate(zip(self._p2_lin, rows, strict=True)):
-            if k == 0:
-                q2 = lin_t @ b  # = 0 + lin_t @ b, exactly
-            else:
-                q2 += lin_t @ b
+        b_all = self._p2_b
+        for sl, (_, b) in zip(self._p2_slices, rows, strict=True):
+            b_all[sl] = b
+        q2 = self._p2_lin_all @ b_all
         # 4. lexicographic solve
         xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
         if xs is None or not self._feasible_fast(xs, lin, bounds):

@@ -269,14 +269,26 @@ class BoomJointTask(Task):
         self.gain = float(gain)
         self.weight = float(weight)
         self._b = np.zeros(3)
+        self._mid: list[float] = []
+        self._rates: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self._limits_of: RobotParams | None = None
 
     def error(self, q_servo: tuple[float, float, float], robot: RobotParams) -> list[float]:
         """``target − q`` [rad, rad, m]."""
         if self.target is None:
-            lo, hi = robot.joint_lower, robot.joint_upper
-            return [0.5 * (lo[j] + hi[j]) - q_servo[j] for j in range(3)]
-        t = self._target
+            if robot is not self._limits_of:
+                self._cache_limits(robot)
+            t = self._mid
+        else:
+            t = self._target
         return [t[0] - q_servo[0], t[1] - q_servo[1], t[2] - q_servo[2]]
+
+    def _cache_limits(self, robot: RobotParams) -> None:
+        """The middle of each joint range and the joint rates of ``robot`` (frozen), kept with it."""
+        lo, hi = robot.joint_lower, robot.joint_upper
+        self._mid = [0.5 * (lo[j] + hi[j]) for j in range(3)]
+        self._rates = robot.joint_rates
+        self._limits_of = robot
 
     def done(self, q_servo: tuple[float, float, float], robot: RobotParams, tol: float = 1e-3) -> bool:
         """Every joint within ``tol`` of its target."""
@@ -284,12 +296,18 @@ class BoomJointTask(Task):
 
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
         r = ctx.robot
-        e = self.error(ctx.q_servo, r)
-        rates = r.joint_rates
+        if r is not self._limits_of:
+            self._cache_limits(r)
+        e0, e1, e2 = self.error(ctx.q_servo, r)
+        r0, r1, r2 = self._rates
         k = self.gain
-        b = self._b
-        b[0], b[1], b[2] = (min(max(k * e[j], -rates[j]), rates[j]) for j in range(3))
-        return _BOOM_ROWS, b
+        # min(max(k e, -rate), rate), written out
+        v0, v1, v2 = k * e0, k * e1, k * e2
+        v0 = -r0 if v0 < -r0 else v0
+        v1 = -r1 if v1 < -r1 else v1
+        v2 = -r2 if v2 < -r2 else v2
+        self._b[:] = (r0 if v0 > r0 else v0, r1 if v1 > r1 else v1, r2 if v2 > r2 else v2)
+        return _BOOM_ROWS, self._b
 
 
 class BoomPostureTask(BoomJointTask):
