@@ -403,8 +403,12 @@ class RayBackend:
         if not ray.is_initialized():
             try:
                 if address == "local":
-                    ray.init(
-                        num_cpus=workers, include_dashboard=False, log_to_driver=False, logging_level="ERROR"
+                    ray.init(  # address="local": a new instance, even when another cluster is known
+                        address="local",
+                        num_cpus=workers,
+                        include_dashboard=False,
+                        log_to_driver=False,
+                        logging_level="ERROR",
                     )
                 else:
                     ray.init(address=address, log_to_driver=False, logging_level="ERROR")
