@@ -45,8 +45,20 @@ def test_benchtop_2N_matches_the_paper_or_better(tmp_path):
     assert ext.min() < 0.35 and ext.max() > 0.97  # the boom telescoped 0.3 -> 1.0 m while sweeping
     for name in ("metrics.json", "log.npz", "force.png", "coverage.png"):
         assert (tmp_path / "out" / name).stat().st_size > 0
-    assert set(log.files) >= {"t", "force", "force_true", "force_desired", "phase", "phase_names", "stroke",
-                              "q", "qdot_cmd", "tip", "base", "wheel_loads"}
+    assert set(log.files) >= {
+        "t",
+        "force",
+        "force_true",
+        "force_desired",
+        "phase",
+        "phase_names",
+        "stroke",
+        "q",
+        "qdot_cmd",
+        "tip",
+        "base",
+        "wheel_loads",
+    }
 
 
 @pytest.mark.parametrize("force", [1.0, 5.0, 10.0])
