@@ -313,7 +313,9 @@ class WholeBodyController:
         q2 = self._p2_lin_all @ b_all
         # 4. lexicographic solve
         xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
-        if xs is None or not self._feasible_fast(xs, lin, bounds):
+        # the CoP change over the tick, dt J_cop q̇ (= the stability rows' G q̇), if xs is feasible
+        dc = None if xs is None else self._feasible_fast(xs, lin, bounds)
+        if dc is None:
             p1 = a_top.T @ a_top + self._reg1
             q1 = -(b_top @ a_top)
             x1 = self._solve(p1, q1, G, h, None, None, lb, ub)
@@ -322,14 +324,12 @@ class WholeBodyController:
             xs = self._solve(p2, q2, G, h, a_top, a_top @ x1, lb, ub)
             if xs is None or not self._feasible(xs):
                 xs = x1
+            dc = self._cop_change(xs, lin)
         achieved = a_top @ xs
         r = achieved - b_top
         resid = math.sqrt(float(r @ r))
-        x0, x1_, x2, x3, x4 = xs.tolist()
-        jx, jy = lin.rows
         c0 = lin.cop
-        cx1 = c0[0] + dt * (jx[0] * x0 + jx[1] * x1_ + jx[2] * x2 + jx[3] * x3 + jx[4] * x4)
-        cy1 = c0[1] + dt * (jy[0] * x0 + jy[1] * x1_ + jy[2] * x2 + jy[3] * x3 + jy[4] * x4)
+        cx1, cy1 = c0[0] + dc[0], c0[1] + dc[1]
         hx, hy = stab.hx, stab.hy
         pred = stab.margin + min(hx - cx1, hx + cx1, hy - cy1, hy + cy1)  # min(stab.slack((cx1, cy1)))
         reason, active = "", ()
@@ -345,28 +345,49 @@ class WholeBodyController:
         return WbcResult(xs, achieved, True, reason, pred, margin_now, resid, self._delta, active)
 
     # ------------------------------------------------------------ helpers
+    def _cop_change(self, x: np.ndarray, lin: CopLinearisation) -> tuple[float, float]:
+        """``dt · J_cop x`` [m]: the stability rows ``G x`` are ``(+c, -c, +d, -d)`` of it."""
+        x0, x1, x2, x3, x4 = x.tolist()
+        (a0, a1, a2, a3, a4), (b0, b1, b2, b3, b4) = lin.rows
+        dt = self.dt
+        return (
+            dt * (a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4),
+            dt * (b0 * x0 + b1 * x1 + b2 * x2 + b3 * x3 + b4 * x4),
+        )
+
     def _feasible_fast(
         self,
         x: np.ndarray,
         lin: CopLinearisation,
         bounds: tuple[list[float], list[float]] | None = None,
         tol: float = FEASIBILITY_TOL,
-    ) -> bool:
+    ) -> tuple[float, float] | None:
         """:meth:`_feasible` from the stability rows' plain lists (the rows are ``±dt`` times them) and the
-        bounds ``(lb, ub)`` as lists (default: read from the arrays)."""
-        x0, x1, x2, x3, x4 = xl = x.tolist()
-        jx, jy = lin.rows
+        bounds ``(lb, ub)`` as lists (default: read from the arrays).
+
+        Returns:
+            :meth:`_cop_change` of ``x`` when every constraint holds to ``tol``, else ``None``.
+        """
+        x0, x1, x2, x3, x4 = x.tolist()
+        (a0, a1, a2, a3, a4), (b0, b1, b2, b3, b4) = lin.rows
         dt = self.dt
-        sx = dt * (jx[0] * x0 + jx[1] * x1 + jx[2] * x2 + jx[3] * x3 + jx[4] * x4)
-        sy = dt * (jy[0] * x0 + jy[1] * x1 + jy[2] * x2 + jy[3] * x3 + jy[4] * x4)
+        sx = dt * (a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4)
+        sy = dt * (b0 * x0 + b1 * x1 + b2 * x2 + b3 * x3 + b4 * x4)
         h0, h1, h2, h3 = self._h.tolist()
         if sx > h0 + tol or -sx > h1 + tol or sy > h2 + tol or -sy > h3 + tol:
-            return False
-        lb, ub = (self._lb.tolist(), self._ub.tolist()) if bounds is None else bounds
-        for v, lo, hi in zip(xl, lb, ub, strict=True):
-            if not lo - tol <= v <= hi + tol:
-                return False
-        return True
+            return None
+        (l0, l1, l2, l3, l4), (u0, u1, u2, u3, u4) = (
+            (self._lb.tolist(), self._ub.tolist()) if bounds is None else bounds
+        )
+        if (
+            l0 - tol <= x0 <= u0 + tol
+            and l1 - tol <= x1 <= u1 + tol
+            and l2 - tol <= x2 <= u2 + tol
+            and l3 - tol <= x3 <= u3 + tol
+            and l4 - tol <= x4 <= u4 + tol
+        ):
+            return sx, sy
+        return None
 
     def _feasible(self, x: np.ndarray, tol: float = FEASIBILITY_TOL) -> bool:
         """Every constraint holds to ``tol`` (plain floats: cheaper than numpy reductions here)."""

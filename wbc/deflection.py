@@ -53,6 +53,7 @@ MAX_STEP = 0.25  # [rad] per Newton step
 CONTINUATION_STEPS = 16
 #: beyond this deflection the boom has collapsed (the lumped-spring model no longer describes it) [rad]
 MAX_DEFLECTION = math.radians(45.0)
+_TWO_PI = 2 * math.pi
 
 
 @dataclass(frozen=True)
@@ -169,7 +170,7 @@ def _newton(
         if n > MAX_STEP:
             sy, sp_ = sy * MAX_STEP / n, sp_ * MAX_STEP / n
         dy, dp = dy + sy, dp + sp_
-        if not (isfinite(dy) and isfinite(dp)) or abs(dp) > 2 * math.pi or abs(dy) > 2 * math.pi:
+        if not (-_TWO_PI <= dp <= _TWO_PI and -_TWO_PI <= dy <= _TWO_PI):  # also false for NaN
             t = (t_y, t_p, h_yy, h_yp, h_pp, ct * lat, -st * rad + ct * fz - gravity * (rho * ext + mt) * ct)
             break
     return dy, dp, False, it, res, t
