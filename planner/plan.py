@@ -43,7 +43,7 @@ from planner.field import Scenario
 from planner.order import order_stances
 from planner.reach import ReachModel
 from planner.reachtable import ReachTable, build_reach_table
-from planner.stances import generate_candidates, set_cover
+from planner.stances import cover_lower_bound, generate_candidates, set_cover
 from planner.timing import stance_times
 from planner.uncovered import explain_uncovered
 from wbc.kinematics import inverse
@@ -298,7 +298,14 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
             say(f"set cover: {mat.shape[0]} elements, {mat.shape[1]} candidates")
         row_lane = np.concatenate([lanes_whole, np.array([r[0] for r in runs], dtype=np.int64)])
         positions = np.array([scenario.panels[lanes[i].panel].center[:2] for i in row_lane]).reshape(-1, 2)
-        cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=with_bound, positions=positions)
+        tc = time.perf_counter()
+        cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=False, positions=positions)
+        cover_seconds = time.perf_counter() - tc
+        bound_seconds = 0.0
+        if with_bound and not cover.optimal:
+            tb = time.perf_counter()
+            cover.lower_bound = cover_lower_bound(mat)
+            bound_seconds = time.perf_counter() - tb
         lower_bound = cover.lower_bound
         if loud:
             bound = f"lower bound {cover.lower_bound:g}" if (cover.optimal or with_bound) else "no bound"
@@ -357,14 +364,16 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     if lower_bound is not None and loud:
         say(f"stances: {len(seq)} chosen, set-cover lower bound {lower_bound:g} "
             f"(gap {len(seq) - lower_bound:g})")
-    plan_info = {"lower_bound": lower_bound, "candidates": len(fposes)}
+    plan_info = {"lower_bound": lower_bound, "candidates": len(fposes), "cover_seconds": cover_seconds,
+                 "bound_seconds": bound_seconds}
     _LAST_INFO.clear()
     _LAST_INFO.update(plan_info)
     return plan
 
 
 #: facts about the last :func:`plan_scenario` call that the plan format has no room for
-#: (``lower_bound``: the set-cover lower bound; ``candidates``: collision-free candidates)
+#: (``lower_bound``: the set-cover lower bound; ``candidates``: collision-free candidates;
+#: ``cover_seconds``/``bound_seconds``: wall time of the set cover and of the bound)
 _LAST_INFO: dict[str, object] = {}
 
 

@@ -42,6 +42,8 @@ FLAT_TILT = math.radians(1.0)
 EXACT_MAX_COLUMNS = 400
 #: relative MIP gap accepted in each tile of a large field
 TILE_GAP = 0.05
+#: improvement passes over the tiles after the first cover (re-solve picks touching a tile)
+TILE_PASSES = 1
 #: weight of the "also covers rows outside the tile" tie-breaker in tiled MILPs (0: off)
 TILE_COST_EPS = 0.0
 #: largest set-cover matrix (non-zeros) whose LP relaxation is solved for the bound
@@ -218,7 +220,44 @@ def _tiled(a: sparse.csr_matrix, positions: np.ndarray, tile: float) -> np.ndarr
         chosen.extend(int(c) for c in pick)
         for c in pick:
             covered[a_csc.indices[a_csc.indptr[c]:a_csc.indptr[c + 1]]] = True
-    return _drop_redundant(a_csc, chosen)
+    chosen = [int(c) for c in _drop_redundant(a_csc, chosen)]
+    for _ in range(TILE_PASSES):
+        chosen = _improve_tiles(a_csr, a_csc, key, tiles, chosen)
+    return np.asarray(sorted(chosen), dtype=np.int64)
+
+
+def _improve_tiles(a_csr: sparse.csr_matrix, a_csc: sparse.csc_matrix, key: np.ndarray, tiles: list,
+                   chosen: list[int]) -> list[int]:
+    """One pass of re-solving, tile by tile, the picks that touch the tile with all others fixed."""
+    chosen_set = set(chosen)
+    for ky, kx in tiles:
+        in_tile = (key[:, 0] == kx) & (key[:, 1] == ky)
+        rows_t = np.flatnonzero(in_tile)
+        if not len(rows_t):
+            continue
+        touching = np.unique(a_csr[rows_t].indices)
+        freed = sorted(c for c in touching.tolist() if c in chosen_set)
+        if len(freed) <= 1:
+            continue
+        fixed = sorted(chosen_set.difference(freed))
+        cover_fixed = np.zeros(a_csr.shape[0], dtype=bool)
+        if fixed:
+            cover_fixed[np.unique(a_csc[:, fixed].indices)] = True
+        need = np.unique(a_csc[:, freed].indices)
+        need = need[~cover_fixed[need]]
+        if not len(need):
+            chosen_set.difference_update(freed)
+            continue
+        sub = a_csr[need]
+        cols = np.unique(sub.indices)
+        sub = sub[:, cols]
+        keep = _undominated_columns(sub)
+        cols, sub = cols[keep], _dedupe_rows(sub[:, keep])
+        pick = cols[_exact_weighted(sub, np.ones(len(cols)), TILE_GAP)]
+        if len(pick) < len(freed):
+            chosen_set.difference_update(freed)
+            chosen_set.update(int(c) for c in pick)
+    return sorted(chosen_set)
 
 
 def _undominated_columns(a: sparse.csr_matrix, score: np.ndarray | None = None) -> np.ndarray:
@@ -332,8 +371,31 @@ def _complete_cover(a: sparse.csr_matrix, a_csc: sparse.csc_matrix, start: np.nd
     return np.asarray(sorted(keep), dtype=np.int64)
 
 
+def cover_lower_bound(a: sparse.spmatrix) -> float:
+    """A proven lower bound on the set-cover optimum of ``a``, per connected component.
+
+    The LP relaxation where it is small enough (:data:`LP_MAX_NNZ`), else the
+    Lagrangian bound of :func:`lagrangian_cover`; each component's bound is
+    rounded up (the optimum is an integer).
+    """
+    a = sparse.csr_matrix(a, dtype=float)
+    a.data[:] = 1.0
+    n_rows = a.shape[0]
+    if n_rows == 0:
+        return 0.0
+    graph = sparse.bmat([[None, a], [a.T, None]], format="csr")
+    _, label = connected_components(graph, directed=False)
+    row_label, col_label = label[:n_rows], label[n_rows:]
+    total = 0.0
+    for comp in np.unique(row_label):
+        d = _dedupe_rows(a[np.flatnonzero(row_label == comp)][:, np.flatnonzero(col_label == comp)])
+        lb = lp_bound(d) if d.nnz <= LP_MAX_NNZ else lagrangian_cover(d)[1]
+        total += math.ceil(lb - 1e-6)
+    return float(total)
+
+
 def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True, positions: np.ndarray | None = None,
-              tile: float = 20.0) -> CoverResult:
+              tile: float = 12.0) -> CoverResult:
     """Minimum number of columns of the 0/1 matrix ``a`` (elements x candidates) covering every row.
 
     Args:

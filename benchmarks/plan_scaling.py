@@ -1,0 +1,65 @@
+"""Planning time and plan figures on generated fields of 10, 100, 1 000 and 10 000 panels.
+
+Fields come from :func:`planner.fieldgen.benchmark_field` (the layout of
+``scenarios/field_1000.yaml``: 2 m x 1 m panels tilted 30 deg in blocks of 25,
+rows 5.5 m apart). For every size it prints the stance count, the set-cover
+lower bound (exact optimum up to 30 panels; LP relaxation or Lagrangian bound
+above) and the gap, strokes, coverage, overlap, drive length and the planning
+time (wall clock of ``plan_scenario`` minus the time spent on the bound, which
+a normal ``plan`` run does not compute).
+
+Usage::
+
+    python benchmarks/plan_scaling.py                 # 10, 100, 1000, 10000 panels
+    python benchmarks/plan_scaling.py --sizes 10 100 1000
+
+The last line is ``plan_scaling panels=1000 seconds=S``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from planner.fieldgen import benchmark_field  # noqa: E402
+from planner.plan import last_plan_info, plan_scenario  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000, 10000],
+                    help="field sizes in panels, e.g. --sizes 10 100 1000")
+    ap.add_argument("--no-bound", action="store_true", help="skip the set-cover lower bound of large fields")
+    args = ap.parse_args(argv)
+    rows = []
+    header = (f"{'panels':>7} {'stances':>7} {'bound':>6} {'gap%':>6} {'strokes':>8} {'coverage':>9} "
+              f"{'overlap':>8} {'drive_m':>9} {'seconds':>8}")
+    for n in args.sizes:
+        sc = benchmark_field(n)
+        print(f"plan_scaling: planning {n} panels ...", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
+        plan = plan_scenario(sc, seed=0, progress=lambda m: print(f"  {m}", file=sys.stderr, flush=True),
+                             with_bound=not args.no_bound)
+        info = last_plan_info()
+        seconds = time.perf_counter() - t0 - info["bound_seconds"]  # the bound is not part of planning
+        s = plan["summary"]
+        bound = info.get("lower_bound")
+        gap = "" if bound in (None, 0) else f"{100.0 * (s['stances'] - bound) / bound:6.1f}"
+        rows.append((n, seconds))
+        line = (f"{n:>7} {s['stances']:>7} {'' if bound is None else f'{bound:g}':>6} {gap:>6} "
+                f"{s['strokes']:>8} {100 * s['coverage']:>8.2f}% {100 * s['overlap']:>7.2f}% "
+                f"{s['drive_length']:>9.1f} {seconds:>8.2f}")
+        print(header if len(rows) == 1 else "", end="\n" if len(rows) == 1 else "")
+        print(line, flush=True)
+    for n, seconds in rows:
+        if n == 1000:
+            print(f"plan_scaling panels=1000 seconds={seconds:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
