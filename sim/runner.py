@@ -187,10 +187,15 @@ class MissionRunner:
         self._secondary = [BaseHoldTask(weight=1.0)]
         # the planner's time model (planner.timing) sets the approach and lift-off speeds
         self.tangential_gains = tangential_gains
+        # The release threshold of LIFTOFF/RETRACT sits at least 5 sigma of the force noise above
+        # zero: at 0.1 F_d = 0.1 N (F_d = 1 N, sigma = 0.05 N) a single noisy sample resets the
+        # "released" count and the lift-off never ends (it aborts after 1.5 m).
+        release = min(0.25, max(0.1, 5.0 * self.robot.force_noise / self.mission.force))
         self.phase_config = PhaseConfig(
             approach_speed=timing.APPROACH_SPEED,
             liftoff_speed=timing.LIFT_SPEED,
             liftoff_distance=timing.APPROACH_STANDOFF,
+            release_fraction=release,
         )
 
     # ------------------------------------------------------------------ ticking

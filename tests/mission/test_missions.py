@@ -55,7 +55,8 @@ KNOWN_GAPS = {
     (
         "vsat_strip",
         "time",
-    ): "+15.5 %: the planner's time model has no boom preload (F_d/k_eq = 0.5 m of servo "
+    ): "+14.3 % (194.5 s vs 170.2 s): the planner's time model has no boom preload "
+    "(F_d/k_eq = 0.5 m of servo "
     "travel to press 2 N at 9.7 m, unwound again at lift-off) nor approach bounces",
     ("tilted_row", "rms"): "0.168 N on K0001 (0.15 N asked): " + STICTION,
     ("tilted_row", "peak"): "1.36 N at sweep start (1 N asked): " + STICTION,

@@ -68,6 +68,7 @@ def test_benchtop_tracks_1_to_10_N(tmp_path, force):
     plan = plan_scenario(sc, seed=0)
     m = simulate_plan(plan, sc, seed=1)
     s = m["strokes"][0]
+    assert s["events"][-1]["event"] == "done"  # lifted off cleanly (not aborted)
     assert s["mean_force"] == pytest.approx(force, rel=0.05)
     assert s["rms_force_error"] <= max(0.05 * force, 0.1)
     assert m["max_force"] < sc.mission.force_limit
