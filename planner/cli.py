@@ -104,10 +104,180 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return plan_command(args.scenario, args.out, seed=args.seed)
 
 
+# --------------------------------------------------------------------------- simulate, demo, campaign
+
+
+def _add_simulate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="execute a plan end to end in MuJoCo; write metrics.json, log.npz, force.png, coverage.png",
+        description="Simulate a plan (spec/plan.md) on the MuJoCo plant under the scenario gravity, with the "
+        "whole-body QP controller and the force admittance / tangential loops reading only the simulated "
+        "sensors. The scenario is read from scenario.yaml next to the plan (written by `lunarsweep plan`) "
+        "unless --scenario is given; its SHA-256 must match the plan's. Exit 0 when the mission ran, 1 when "
+        "the simulation failed, 2 on bad input.",
+        epilog="example: lunarsweep simulate out/plan.json -o out/",
+    )
+    p.add_argument("plan", metavar="PLAN", help="plan file written by `lunarsweep plan`, e.g. out/plan.json")
+    p.add_argument(
+        "-o",
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="output directory (default: the plan's directory), e.g. -o out/sim",
+    )
+    p.add_argument(
+        "--scenario",
+        default=None,
+        metavar="FILE",
+        help="scenario file the plan was made from (default: scenario.yaml beside the plan), "
+        "e.g. --scenario scenarios/vsat_pair.yaml",
+    )
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0), e.g. --seed 7")
+    p.add_argument(
+        "--max-strokes",
+        type=int,
+        default=None,
+        metavar="N",
+        help="simulate only the first N strokes (default: all), e.g. --max-strokes 2",
+    )
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from sim.commands import simulate_command
+
+    out = args.out if args.out is not None else str(Path(args.plan).parent)
+    return simulate_command(
+        args.plan, out, scenario_path=args.scenario, seed=args.seed, max_strokes=args.max_strokes
+    )
+
+
+def _add_demo(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="plan and simulate the default scenario and say where the outputs are",
+        description="Plan and simulate the default scenario (well under two minutes) and print where the "
+        "plan, map, metrics and force plots are.",
+        epilog="example: lunarsweep demo -o out/demo",
+    )
+    p.add_argument(
+        "-o",
+        "--out",
+        default="out/demo",
+        metavar="DIR",
+        help="output directory (default: out/demo), e.g. -o /tmp/demo",
+    )
+    p.set_defaults(func=_cmd_demo)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from sim.commands import demo_command
+
+    return demo_command(args.out)
+
+
+def _add_campaign(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "campaign",
+        help="run N seeded simulations of a plan with perturbed plant parameters; summarise the outcomes",
+        description="Monte Carlo campaign: N simulations of the plan, each with plant parameters drawn from "
+        "the campaign (a campaign file, or the default one), reproducible from the campaign seed and the run "
+        "index. Runs go to a local process pool, or to a Ray cluster with --ray. Results stream to "
+        "DIR/runs.jsonl; --resume finishes only the missing runs; DIR/summary.json and DIR/summary.png at "
+        "the end.",
+        epilog="example: lunarsweep campaign out/plan.json --runs 32 -o out/campaign",
+    )
+    p.add_argument("plan", metavar="PLAN", help="plan file written by `lunarsweep plan`, e.g. out/plan.json")
+    p.add_argument(
+        "-o",
+        "--out",
+        default="out/campaign",
+        metavar="DIR",
+        help="output directory (default: out/campaign), e.g. -o out/mc",
+    )
+    p.add_argument(
+        "--runs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="number of runs (default: the campaign file's, else 16), e.g. --runs 64",
+    )
+    p.add_argument(
+        "--campaign",
+        default=None,
+        metavar="FILE",
+        help="campaign file (lunarsweep.campaign/1 YAML) naming what varies and how; default: the "
+        "built-in campaign, e.g. --campaign my_campaign.yaml",
+    )
+    p.add_argument(
+        "--seed", type=int, default=None, help="campaign seed (overrides the file's), e.g. --seed 11"
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="K",
+        help="local pool size (default: CPU count), e.g. --workers 2",
+    )
+    p.add_argument(
+        "--ray",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Ray cluster at ADDRESS, or start one with 'local' (needs the ray extra: "
+        "pip install 'lunarsweep[ray]'), e.g. --ray local",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the runs already in DIR/runs.jsonl and run only the missing ones, e.g. --resume",
+    )
+    p.add_argument(
+        "--scenario",
+        default=None,
+        metavar="FILE",
+        help="scenario the plan was made from (default: scenario.yaml beside the plan), "
+        "e.g. --scenario scenarios/benchtop.yaml",
+    )
+    p.add_argument(
+        "--max-strokes",
+        type=int,
+        default=None,
+        metavar="N",
+        help="simulate only the first N strokes of each run (default: all), e.g. --max-strokes 1",
+    )
+    p.set_defaults(func=_cmd_campaign)
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from sim.campaign import campaign_command
+
+    return campaign_command(
+        args.plan,
+        args.out,
+        runs=args.runs,
+        campaign_file=args.campaign,
+        seed=args.seed,
+        workers=args.workers,
+        ray_address=args.ray,
+        resume=args.resume,
+        scenario_path=args.scenario,
+        max_strokes=args.max_strokes,
+    )
+
+
 # --------------------------------------------------------------------------- parser and main
 
 #: one entry per subcommand, in the order ``--help`` lists them. Add new verbs here.
-SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_add_validate, _add_plan]
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    _add_validate,
+    _add_plan,
+    _add_simulate,
+    _add_demo,
+    _add_campaign,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
