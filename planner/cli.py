@@ -203,7 +203,7 @@ def _add_campaign(sub: argparse._SubParsersAction) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="number of runs (default: the campaign file's, else 16), e.g. --runs 64",
+        help="number of runs (default: the campaign file's, 64 for the built-in one), e.g. --runs 16",
     )
     p.add_argument(
         "--campaign",
