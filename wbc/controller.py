@@ -43,7 +43,7 @@ from wbc.deflection import MAX_DEFLECTION, _newton, deflect
 from wbc.errors import WbcError
 from wbc.model import QDOT_NAMES, RobotModel, RobotState
 from wbc.params import RobotParams
-from wbc.solvers import DEFAULT_SOLVER, get_backend
+from wbc.solvers import DEFAULT_SOLVER, DaqpProblem, get_backend
 from wbc.tasks import BaseHoldTask, BoomPostureTask, Task, TickContext, TipVelocityTask
 
 #: constraint tolerance of an accepted solution
@@ -145,7 +145,7 @@ class WholeBodyController:
         self.dt = float(dt)
         self.deflected = bool(deflected)
         self.solver_name = solver
-        self._solve = get_backend(solver)
+        self._solve = self._backend = get_backend(solver)
         self.model = RobotModel(robot, gravity)
         self.velocity_limits = VelocityLimits(robot)
         self.joint_limits = JointPositionLimits(robot, dt, joint_limit_gain)
@@ -156,11 +156,10 @@ class WholeBodyController:
         self.regularisation = 1e-6  # secondary objective damping
         self.regularisation_top = 1e-9  # least-squares stage damping
         self._delta = (0.0, 0.0)
-        # preallocated QP data
-        self._G = np.zeros((4, 5))
-        self._h = np.zeros(4)
-        self._lb = np.zeros(5)
-        self._ub = np.zeros(5)
+        # preallocated QP data: G, h, lb, ub are views into the DAQP arrays for the top task's row count
+        # (the default backend solves there directly, the others read them as plain arrays)
+        self._qps: dict[int, DaqpProblem] = {}
+        self._use_qp(3)
         self._eye = np.eye(5)
         self._reg2 = self.regularisation * self._eye
         self._reg1 = self.regularisation_top * self._eye
@@ -177,6 +176,15 @@ class WholeBodyController:
         self.last_state: RobotState | None = None
         # kinematics in closed form (RobotModel.closed_form_state); False: Pinocchio's, the reference
         self._closed_form = True
+
+    def _use_qp(self, m: int) -> DaqpProblem:
+        """Switch the QP arrays to a top task of ``m`` rows (their contents are rewritten every tick)."""
+        qp = self._qps.get(m)
+        if qp is None:
+            qp = self._qps[m] = DaqpProblem(5, 4, m)
+        self._qp = qp
+        self._G, self._h, self._lb, self._ub = qp.G, qp.h, qp.lb, qp.ub
+        return qp
 
     def reset(self) -> None:
         """Forget the deflection warm start (e.g. after a jump in the sensed state)."""
@@ -284,7 +292,10 @@ class WholeBodyController:
                 top,
                 m=len(b_top),
             )
-        G, h, lb, ub = self._G, self._h, self._lb, self._ub
+        qp = self._qp
+        if qp.me != a_top.shape[0]:
+            qp = self._use_qp(a_top.shape[0])
+        G, h, lb, ub = qp.G, qp.h, qp.lb, qp.ub
         stab = self.stability
         slack = stab.fill(lin, G, h)
         margin_now = stab.margin + min(slack)
@@ -303,16 +314,27 @@ class WholeBodyController:
                 self._p2_slices.append(slice(m, m + a.shape[0]))
                 m += a.shape[0]
             # q2 = sum_k -w_k A_k^T b_k as one product: [-w_1 A_1^T, ...] @ [b_1; ...]
-            self._p2_lin_all = np.hstack(self._p2_lin) if self._p2_lin else np.zeros((5, 0))
+            self._p2_lin_all = np.ascontiguousarray(
+                np.hstack(self._p2_lin) if self._p2_lin else np.zeros((5, 0))
+            )
             self._p2_b = np.zeros(m)
             self._p2, self._p2_sig, self._p2_rows = p2, sig, [a for a, _ in rows]  # keep the arrays alive
         p2 = self._p2
         b_all = self._p2_b
         for sl, (_, b) in zip(self._p2_slices, rows, strict=True):
             b_all[sl] = b
-        q2 = self._p2_lin_all @ b_all
+        q2 = np.dot(self._p2_lin_all, b_all)  # np.dot: less overhead than @ at this size
         # 4. lexicographic solve
-        xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
+        if self._solve is self._backend and self.solver_name == "daqp":
+            try:  # DAQP on its own arrays, G, h, lb, ub already written there
+                qp.A[:] = a_top
+                qp.b[:] = b_top
+            except ValueError:  # malformed task rows: the backend's general path fails them the same way
+                xs = None
+            else:
+                xs = qp.solve(p2, q2)
+        else:
+            xs = self._solve(p2, q2, G, h, a_top, b_top, lb, ub)
         # the CoP change over the tick, dt J_cop q̇ (= the stability rows' G q̇), if xs is feasible
         dc = None if xs is None else self._feasible_fast(xs, lin, bounds)
         if dc is None:
@@ -325,9 +347,9 @@ class WholeBodyController:
             if xs is None or not self._feasible(xs):
                 xs = x1
             dc = self._cop_change(xs, lin)
-        achieved = a_top @ xs
+        achieved = np.dot(a_top, xs)
         r = achieved - b_top
-        resid = math.sqrt(float(r @ r))
+        resid = math.sqrt(np.dot(r, r))
         c0 = lin.cop
         cx1, cy1 = c0[0] + dc[0], c0[1] + dc[1]
         hx, hy = stab.hx, stab.hy

@@ -112,9 +112,10 @@ class TipVelocityTask(Task):
         self.velocity[0], self.velocity[1], self.velocity[2] = v0, v1, v2
 
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
-        return self.frame @ ctx.state.tip_jacobian, self.velocity
+        return _dot(self.frame, ctx.state.tip_jacobian), self.velocity  # np.dot: less overhead than @
 
 
+_dot = np.dot
 _BASE_ROWS = np.array([[1.0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0]])
 _BOOM_ROWS = np.array([[0, 0, 1.0, 0, 0], [0, 0, 0, 1.0, 0], [0, 0, 0, 0, 1.0]])
 
