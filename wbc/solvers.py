@@ -164,3 +164,56 @@ def _daqp_direct(settings: dict) -> QpFunction:
         return x if flag > 0 else None
 
     return solve
+
+
+class DaqpProblem:
+    """DAQP's arrays for one problem shape, kept between solves, with named views to write the data into.
+
+    ``n`` variables with box bounds ``lb ≤ x ≤ ub``, ``mi`` rows ``G x ≤ h``, ``me`` rows ``A x = b``,
+    laid out as qpsolvers' DAQP interface lays them out (so :meth:`solve` returns what the ``daqp``
+    backend returns for the same data, bit for bit): write ``G``, ``h``, ``A``, ``b``, ``lb``, ``ub`` in
+    place (they are views of the solver's input arrays), then call :meth:`solve` — no copy, no
+    per-call allocation on this side. The control tick's solve; :func:`get_backend` is the general one.
+
+    Args:
+        n: number of variables.
+        mi: inequality rows.
+        me: equality rows.
+    """
+
+    def __init__(self, n: int, mi: int, me: int) -> None:
+        from ctypes import c_int
+
+        import daqp
+
+        settings = BACKENDS["daqp"][1]
+        self._primal_tol, self._dual_tol = settings["primal_tol"], settings["dual_tol"]
+        self._solve = daqp.solve
+        self.n, self.mi, self.me = n, mi, me
+        m = n + mi + me
+        self._a = np.zeros((mi + me, n))
+        self._bupper = np.zeros(m)
+        self._blower = np.full(m, -1e30)
+        self._sense = np.zeros(m, dtype=c_int)
+        self._sense[n + mi :] = 5  # equality rows
+        self.G, self.A = self._a[:mi], self._a[mi:]
+        self.ub, self.h, self.b = self._bupper[:n], self._bupper[n : n + mi], self._bupper[n + mi :]
+        self.lb = self._blower[:n]
+
+    def solve(self, P: np.ndarray, q: np.ndarray) -> np.ndarray | None:  # noqa: N803 - QP notation
+        """``argmin ½ xᵀPx + qᵀx`` under the constraints written in the views, or ``None`` (no solution
+        found, or DAQP raised). The result may be non-finite only if the data were."""
+        try:
+            x, _, flag, _ = self._solve(
+                P,
+                q,
+                self._a,
+                self._bupper,
+                self._blower,
+                self._sense,
+                primal_tol=self._primal_tol,
+                dual_tol=self._dual_tol,
+            )
+        except Exception:  # noqa: BLE001 - a solver failure is a failed solve
+            return None
+        return x if flag > 0 else None
