@@ -13,6 +13,11 @@ stability rows (computed by our deflection and CoP code, as a Pink ``Limit``),
 solved with the same backend (DAQP). Pink solves one weighted QP; ours is a
 strict lexicographic cascade (usually one QP, see ``wbc/controller.py``).
 
+Rows besides the backends: ``daqp-qpsolvers`` (the default backend called
+through qpsolvers' DAQP interface instead of DAQP's own ``daqp.solve``) and
+``reference`` (that, plus Pinocchio kinematics instead of the closed form: the
+slow path the fast one is tested against).
+
 Times are wall clock (``perf_counter_ns``) per tick; the CPU time of the
 thread is printed too, since the machine may be shared. The backends and Pink
 run in 5 interleaved rounds (each on a fifth of the stroke) so that
@@ -39,7 +44,7 @@ from wbc.cop import linearise_cop
 from wbc.deflection import _newton
 from wbc.model import RobotState, to_pinocchio_q
 from wbc.params import RobotParams
-from wbc.solvers import DEFAULT_SOLVER, available
+from wbc.solvers import DEFAULT_SOLVER, _qpsolvers_backend, available
 from wbc.tasks import BaseHoldTask, BoomPostureTask, TipVelocityTask
 
 GRAVITY = 1.62  # [m/s^2]
@@ -66,29 +71,18 @@ def percentile(a: list[float], p: float) -> float:
     return float(np.percentile(np.asarray(a), p))
 
 
-def raw_daqp():
-    """DAQP called directly (not a backend of the controller: shows what qpsolvers' layer costs)."""
-    from ctypes import c_int
-
-    import daqp
-
-    def solve(P, q, G, h, A, b, lb, ub):  # noqa: N803
-        m_eq = 0 if A is None else A.shape[0]
-        a_tot = G if A is None else np.vstack([G, A])
-        bu = np.concatenate([ub, h] + ([] if A is None else [b]))
-        bl = np.concatenate([lb, np.full(len(h), -1e30)] + ([] if A is None else [b]))
-        sense = np.zeros(len(bu), dtype=c_int)
-        sense[len(bu) - m_eq :] = 5
-        x, _, flag, _ = daqp.solve(P, q, a_tot, bu, bl, sense, primal_tol=1e-11, dual_tol=1e-11)
-        return x if flag > 0 else None
-
-    return solve
+#: rows besides the backends: the default backend through qpsolvers' DAQP interface (what the direct
+#: DAQP call saves), and the reference path (Pinocchio kinematics + qpsolvers' DAQP; equal results to 1e-10,
+#: tests/wbc/test_fast_path.py)
+EXTRA_ROWS = ("daqp-qpsolvers", "reference")
 
 
 def time_ours(robot, states, solver):
-    ctrl = WholeBodyController(robot, GRAVITY, solver="daqp" if solver == "daqp-direct" else solver, dt=DT)
-    if solver == "daqp-direct":
-        ctrl._solve = raw_daqp()
+    ctrl = WholeBodyController(robot, GRAVITY, solver="daqp" if solver in EXTRA_ROWS else solver, dt=DT)
+    if solver in EXTRA_ROWS:
+        ctrl._solve = _qpsolvers_backend("daqp")
+    if solver == "reference":
+        ctrl._closed_form = False
     task = TipVelocityTask([-1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
     secondary = [BaseHoldTask(), BoomPostureTask()]
     wall, cpu, worst, qdots = [], [], 0.0, []
@@ -196,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     states = stroke_states(robot, args.ticks)
     warm = stroke_states(robot, 300, seed=1)
     print(f"# load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", file=sys.stderr)
-    names = [*available(), "daqp-direct"]
+    names = [*available(), *EXTRA_ROWS]
     for name in names:  # warm-up (imports, caches)
         time_ours(robot, warm, name)
     time_pink(robot, warm)
