@@ -248,6 +248,12 @@ def _add_campaign(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help="simulate only the first N strokes of each run (default: all), e.g. --max-strokes 1",
     )
+    p.add_argument(
+        "--keep-runs",
+        action="store_true",
+        help="keep each run's simulator outputs in DIR/runs/IIII/ (log, plots); the minimum stability margin "
+        "is then taken from the logged wheel loads when the simulator does not report it, e.g. --keep-runs",
+    )
     p.set_defaults(func=_cmd_campaign)
 
 
@@ -265,6 +271,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         resume=args.resume,
         scenario_path=args.scenario,
         max_strokes=args.max_strokes,
+        keep_runs=args.keep_runs,
     )
 
 
