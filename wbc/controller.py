@@ -32,6 +32,7 @@ predicted stability margin after the step.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -46,6 +47,7 @@ from wbc.params import RobotParams
 from wbc.solvers import DEFAULT_SOLVER, DaqpProblem, get_backend
 from wbc.tasks import BaseHoldTask, BoomPostureTask, Task, TickContext, TipVelocityTask
 
+_concatenate = np.concatenate
 #: constraint tolerance of an accepted solution
 FEASIBILITY_TOL = 1e-9
 #: the top task counts as met below this residual [m/s or rad/s]
@@ -164,13 +166,11 @@ class WholeBodyController:
         self._reg2 = self.regularisation * self._eye
         self._reg1 = self.regularisation_top * self._eye
         self._f = np.zeros(3)
-        self._p2_sig: tuple = ()
         self._p2 = self.regularisation * np.eye(5)
         self._p2_lin: list[np.ndarray] = []
         self._p2_rows: list[np.ndarray] = []
-        self._p2_slices: list[slice] = []
+        self._p2_w: list[float] = []
         self._p2_lin_all = np.zeros((5, 0))
-        self._p2_b = np.zeros(0)
         self._zeros5 = np.zeros(5)
         self.last_linearisation: CopLinearisation | None = None
         self.last_state: RobotState | None = None
@@ -301,29 +301,29 @@ class WholeBodyController:
         margin_now = stab.margin + min(slack)
         bounds = self.joint_limits.fill(q_servo, lb, ub, self.velocity_limits)
         # priority-2 objective; P2 is rebuilt only when a task's row matrix object or weight changes
-        rows = [task.compute(ctx) for task in secondary]
-        sig = tuple([(id(a), task.weight) for (a, _), task in zip(rows, secondary, strict=True)])
-        if sig != self._p2_sig:
+        rows_a, rows_b, weights = [], [], []
+        for task in secondary:
+            a, b = task.compute(ctx)
+            rows_a.append(a)
+            rows_b.append(b)
+            weights.append(task.weight)
+        if (
+            weights != self._p2_w
+            or len(rows_a) != len(self._p2_rows)
+            or not all(map(operator.is_, rows_a, self._p2_rows))
+        ):
             p2 = self.regularisation * self._eye
             self._p2_lin = []
-            self._p2_slices = []
-            m = 0
-            for (a, _), task in zip(rows, secondary, strict=True):
-                p2 = p2 + task.weight * (a.T @ a)
-                self._p2_lin.append(-task.weight * a.T)
-                self._p2_slices.append(slice(m, m + a.shape[0]))
-                m += a.shape[0]
+            for a, w in zip(rows_a, weights, strict=True):
+                p2 = p2 + w * (a.T @ a)
+                self._p2_lin.append(-w * a.T)
             # q2 = sum_k -w_k A_k^T b_k as one product: [-w_1 A_1^T, ...] @ [b_1; ...]
             self._p2_lin_all = np.ascontiguousarray(
                 np.hstack(self._p2_lin) if self._p2_lin else np.zeros((5, 0))
             )
-            self._p2_b = np.zeros(m)
-            self._p2, self._p2_sig, self._p2_rows = p2, sig, [a for a, _ in rows]  # keep the arrays alive
+            self._p2, self._p2_rows, self._p2_w = p2, rows_a, weights  # (keeps the arrays alive: ids stay)
         p2 = self._p2
-        b_all = self._p2_b
-        for sl, (_, b) in zip(self._p2_slices, rows, strict=True):
-            b_all[sl] = b
-        q2 = np.dot(self._p2_lin_all, b_all)  # np.dot: less overhead than @ at this size
+        q2 = np.dot(self._p2_lin_all, _concatenate(rows_b)) if rows_b else self._zeros5
         # 4. lexicographic solve
         if self._solve is self._backend and self.solver_name == "daqp":
             try:  # DAQP on its own arrays, G, h, lb, ub already written there
