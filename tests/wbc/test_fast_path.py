@@ -207,3 +207,43 @@ def test_fast_step_equals_reference_step(robot, rng, deflected):
         n_clipped += r1.ok and r1.top_residual > 1e-6
     assert n_ok > 100 and n_clipped > 5
     assert n_same >= 290  # of 300 ticks: the vertex case above is rare
+
+
+class _RowsTask(BoomJointTask):
+    """A secondary task whose row matrix can be swapped for a new array (as the Task contract allows)."""
+
+    def __init__(self, rows):
+        super().__init__((0.3, 0.4, 4.0), gain=2.0, weight=5.0)
+        self.rows = rows
+
+    def compute(self, ctx):
+        _, b = super().compute(ctx)
+        return self.rows, b
+
+
+def test_secondary_cache_follows_weights_and_new_row_arrays(robot):
+    """The cached P2 is rebuilt when a weight or a returned row-matrix object changes: each tick equals
+    the tick of a fresh controller given the same tasks."""
+    sensed = SensedState((0.0, 0.0, 0.0), (0.1, 0.3, 5.0), (-2.0, 0.0, 0.0))
+    top = TipVelocityTask([-1, 0, 0], [0, 0, 1], [0.01, 0.02, 0.0])
+    ctrl = WholeBodyController(robot, LUNAR_G)
+    hold = BaseHoldTask(weight=1.0)
+    rows = _RowsTask(np.eye(5)[2:])
+    seen = []
+    for change in range(5):
+        if change == 1:
+            hold.weight = 1e5
+        elif change == 2:
+            rows.rows = np.array([[0, 0, 1.0, 0, 0], [0, 0, 0, 0, 1.0], [1.0, 0, 0, 0, 0]])
+        elif change == 3:
+            rows.weight = 0.01
+        elif change == 4:
+            rows.rows = np.eye(5)[2:]
+        ctrl.reset()
+        r1 = ctrl.step(sensed, top, [hold, rows])
+        fresh = WholeBodyController(robot, LUNAR_G).step(sensed, top, [hold, rows])
+        assert r1.ok and fresh.ok
+        assert np.array_equal(r1.qdot, fresh.qdot)
+        seen.append(r1.qdot)
+    # the changes matter (otherwise the test could not see a stale cache)
+    assert all(not np.allclose(seen[k], seen[k + 1], atol=1e-9) for k in range(4))
