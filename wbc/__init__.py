@@ -12,7 +12,7 @@ Modules (import them directly; this package imports nothing heavy itself):
   :func:`~wbc.deflection.deflected_margin`, :func:`~wbc.deflection.tipping_force`;
 * :mod:`wbc.cop`: the deflected centre of pressure linearised in ``q̇``;
 * :mod:`wbc.tasks`, :mod:`wbc.constraints`: the QP's tasks and hard constraints;
-* :mod:`wbc.solvers`: QP backends through qpsolvers, by name;
+* :mod:`wbc.solvers`: QP backends by name (DAQP called directly, the others through qpsolvers);
 * :mod:`wbc.controller`: :class:`~wbc.controller.WholeBodyController`.
 
 A control tick::

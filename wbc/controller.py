@@ -8,7 +8,9 @@ boom joint targets while deploying or stowing) and the secondary tasks into
 1. **Model update** from the sensed values only (encoders, odometry, wrist
    force): the boom deflection ``δ`` under gravity and the measured force
    (Newton, warm-started from the previous tick, :mod:`wbc.deflection`), then
-   Pinocchio kinematics at the actual configuration ``q_servo + δ``.
+   the kinematics at the actual configuration ``q_servo + δ``, in closed form
+   (:meth:`wbc.model.RobotModel.closed_form_state`, equal to Pinocchio's to
+   rounding; ``tests/wbc/test_fast_path.py``).
 2. **Constraints**: speed limits and joint position limits (bounds), the
    stability rows (:class:`~wbc.constraints.StabilityConstraint`, deflected
    CoP of :mod:`wbc.cop`); no sideways velocity is structural.
@@ -23,6 +25,13 @@ boom joint targets while deploying or stowing) and the secondary tasks into
    ``1e-9``; otherwise (or when a solve fails) the result is zero velocity,
    ``ok = False`` and a reason naming the constraint(s) in conflict. The
    step never raises and never returns NaN.
+
+Speed (``benchmarks/wbc_tick.py``): the tick is plain-float Python wherever
+numpy's per-call overhead would cost more than the arithmetic (a 5-variable
+QP), its QP data are written straight into DAQP's input arrays
+(:class:`wbc.solvers.DaqpProblem`, the default backend), and the secondary
+objective's Hessian is cached. The reference path (Pinocchio kinematics,
+qpsolvers' DAQP interface) gives the same results to 1e-10.
 
 The result carries the achieved top-task velocity (anti-windup: feed
 ``achieved_task_velocity[0]`` back to the admittance loop) and the
