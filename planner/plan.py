@@ -40,6 +40,7 @@ from planner.coverage import (
 )
 from planner.drives import DriveError, plan_drive
 from planner.field import Scenario
+from planner.geodesic import geodesic_grid
 from planner.order import order_stances
 from planner.reach import ReachModel
 from planner.reachtable import ReachTable, build_reach_table
@@ -57,6 +58,9 @@ VERIFY_STEP = 0.01
 PROGRESS_PANELS = 50
 #: set cover is solved exactly (MILP) on fields with at most this many panels
 EXACT_PANELS = 30
+#: tile side of the heuristic set cover [m]: larger tiles (better covers, slower MILPs) on
+#: instances with at most TILE_SMALL_ROWS elements
+TILE_SMALL, TILE_LARGE, TILE_SMALL_ROWS = 20.0, 12.0, 3000
 #: uncovered areas below this are rounding, not gaps [m^2]
 AREA_EPS = 1e-6
 #: how many times a stance that cannot be driven to is replaced before giving up
@@ -285,10 +289,24 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     banned: set[int] = set()
     drive_cache: dict[tuple, object] = {}
     drive_failures: dict[int, str] = {}
+    # stances walled off from the start (complete clearance-grid test: no drive could join them)
+    grid = geodesic_grid(checker, resolution=0.5, penalty=0.0, slack=0.5 / math.sqrt(2.0) + 1e-9)
+    start_comp = grid.component(start[:2])
+    useful = np.unique(np.concatenate([table.whole_cand] + [c for c, _ in table.partial.values()]))
+    for c in useful.tolist():
+        if grid.component(fposes[c][:2]) != start_comp:
+            banned.add(int(c))
+            drive_failures[int(c)] = "walled off from the start pose by obstacles or the bounds"
+    walled = len(banned)
     lower_bound = None
     for _attempt in range(MAX_DRIVE_RETRIES + 1):
         mat, lanes_whole, runs = _elements(table, len(lanes), len(fposes), banned)
         if mat.shape[0] == 0:
+            if walled and walled == len(useful):
+                raise NoPlanError(
+                    f"scenario {scenario.name!r}: the start pose {tuple(round(v, 3) for v in site.start)} "
+                    f"cannot reach any stance: every one of the {walled} stances that reach a face is walled "
+                    "off from it by keep-outs, panels or the site bounds (the rover footprint cannot pass)")
             reasons = explain_uncovered(scenario, lanes, table, [], all_poses, free, fposes, banned,
                                         drive_failures, model)
             lines = "; ".join(f"{p['panel']}: {p['reason']}" for p in reasons)
@@ -299,7 +317,9 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         row_lane = np.concatenate([lanes_whole, np.array([r[0] for r in runs], dtype=np.int64)])
         positions = np.array([scenario.panels[lanes[i].panel].center[:2] for i in row_lane]).reshape(-1, 2)
         tc = time.perf_counter()
-        cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=False, positions=positions)
+        tile = TILE_SMALL if mat.shape[0] <= TILE_SMALL_ROWS else TILE_LARGE
+        cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=False, positions=positions,
+                          tile=tile)
         cover_seconds = time.perf_counter() - tc
         bound_seconds = 0.0
         if with_bound and not cover.optimal:
@@ -365,7 +385,7 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         say(f"stances: {len(seq)} chosen, set-cover lower bound {lower_bound:g} "
             f"(gap {len(seq) - lower_bound:g})")
     plan_info = {"lower_bound": lower_bound, "candidates": len(fposes), "cover_seconds": cover_seconds,
-                 "bound_seconds": bound_seconds}
+                 "bound_seconds": bound_seconds, "cover_matrix": mat}
     _LAST_INFO.clear()
     _LAST_INFO.update(plan_info)
     return plan
@@ -373,7 +393,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
 
 #: facts about the last :func:`plan_scenario` call that the plan format has no room for
 #: (``lower_bound``: the set-cover lower bound; ``candidates``: collision-free candidates;
-#: ``cover_seconds``/``bound_seconds``: wall time of the set cover and of the bound)
+#: ``cover_seconds``/``bound_seconds``: wall time of the set cover and of the bound;
+#: ``cover_matrix``: the final set-cover incidence, elements x collision-free candidates)
 _LAST_INFO: dict[str, object] = {}
 
 

@@ -180,8 +180,8 @@ def _reason(scenario, model, checker, all_poses, cands, usable, undrivable, free
     by_usable = ok[use].any(axis=0) if use.any() else np.zeros(len(pts), dtype=bool)
     rest = ~by_usable
     if drv.any() and (ok[drv][:, rest].any()):
-        return ("reachable only from stances the rover cannot drive to (no collision-free "
-                "Reeds-Shepp path from the previous stance)")
+        return ("reachable only from stances the rover cannot drive to (walled off by obstacles, or no "
+                "collision-free Reeds-Shepp path found)")
     if col.any() and ok[col][:, rest].any():
         hit_rows = np.flatnonzero(ok[col][:, rest].any(axis=1))
         names: list[str] = []

@@ -302,6 +302,13 @@ def test_stance_count_is_the_set_cover_optimum(shipped, name):
     sc, plan, info, _paths, _ = shipped[name]
     assert len(sc.panels) <= 30
     assert plan["summary"]["stances"] == info["lower_bound"]  # exact MILP: optimum == proven bound
+    # re-solve the same incidence here, with a MILP set up from scratch
+    from scipy.optimize import LinearConstraint, milp
+
+    a = info["cover_matrix"].tocsr()
+    res = milp(np.ones(a.shape[1]), constraints=LinearConstraint(a, lb=1.0), integrality=np.ones(a.shape[1]),
+               bounds=(0, 1), options={"mip_rel_gap": 0.0})
+    assert res.success and round(res.fun) == plan["summary"]["stances"]
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -406,3 +413,17 @@ def test_plan_command_exit_codes(tmp_path, capsys):
     assert plan_command(nope, tmp_path / "nope") == 1
     err = capsys.readouterr().err
     assert "no plan" in err and "reach" in err
+
+
+def test_walled_in_start_is_no_plan():
+    from planner.field import KeepOut, Scenario, Site
+
+    def box(x0, y0, x1, y1, name):
+        return KeepOut(name, np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]))
+
+    base = vsat_scenario(height=4.0, width=2.0)
+    ring = (box(-8, -3, -2, -2.5, "s"), box(-8, 2.5, -2, 3, "n"), box(-8, -3, -7.5, 3, "w"),
+            box(-2.5, -3, -2, 3, "e"))
+    site = Site(bounds=((-10.0, 14.0), (-10.0, 10.0)), start=(-5.0, 0.0, 0.0), keep_out=ring)
+    with pytest.raises(NoPlanError, match="start pose .* cannot reach any stance"):
+        plan_scenario(Scenario(name="ring", site=site, panels=base.panels, robot=base.robot))
