@@ -23,7 +23,10 @@ thread is printed too, since the machine may be shared. The backends and Pink
 run in 5 interleaved rounds (each on a fifth of the stroke) so that
 they share any background load alike. Usage::
 
-    python benchmarks/wbc_tick.py [--ticks 3000]
+    python benchmarks/wbc_tick.py [--ticks 3000] [--sections]
+
+``--sections`` prints instead where the default backend's tick spends its
+time (median per section, measured in context).
 
 The last line is ``wbc_tick median_us=M p99_us=P pink_median_us=Q ratio=R``
 (default backend vs Pink, ratio = M / Q).
@@ -182,12 +185,86 @@ def time_pink(robot, states):
     return wall, cpu, np.array(qdots)
 
 
+#: ``--sections``: (start of a line in ``WholeBodyController._step``, the section that ends there)
+SECTION_MARKS = (
+    ("        # 1. deflection", "parse inputs"),
+    ("        q_act = (qy + dy", "deflection Newton"),
+    ("        self.last_state = state", "kinematics"),
+    ("        # 2. tasks", "(tick context)"),
+    ("        # 3. constraints", "top task"),
+    ("        self.last_linearisation = lin", "CoP linearisation"),
+    ("        bounds = self.joint_limits", "stability rows"),
+    ("        # priority-2", "bounds"),
+    ("        # 4. lexicographic", "secondary tasks"),
+    ("        # the CoP change", "QP solve"),
+    ("        if dc is None:", "feasibility check"),
+    ("        achieved = ", "(cascade)"),
+    ("        reason, active = ", "achieved, residual, prediction"),
+    ("        return WbcResult(xs", "reason"),
+)
+
+
+def time_sections(robot, states, rounds: int = 3) -> None:
+    """Median time of each section of one tick, in context (a copy of ``wbc.controller`` with a timer
+    read at each :data:`SECTION_MARKS` line; the reads cost about 0.1 us each)."""
+    import collections
+    import inspect
+    import types
+
+    import wbc.controller as wc
+
+    lines, in_step = [], False
+    for line in inspect.getsource(wc).split("\n"):
+        in_step = line.startswith("    def _step(") or (in_step and not line.startswith("    def "))
+        if in_step and line.startswith("        robot, g, dt = self.robot"):
+            lines.append("        _T.clear(); _T.append(('', _pc()))")
+        for mark, label in SECTION_MARKS if in_step else ():
+            if line.startswith(mark):
+                lines.append(" " * (len(line) - len(line.lstrip())) + f"_T.append(({label!r}, _pc()))")
+        lines.append(line)
+    mod = types.ModuleType("wbc_controller_timed")
+    mod.__dict__.update(_T=[], _pc=time.perf_counter_ns)
+    exec(compile("\n".join(lines), "wbc_controller_timed", "exec"), mod.__dict__)  # our own source, timed
+    marks = mod.__dict__["_T"]
+    ctrl = mod.WholeBodyController(robot, GRAVITY, dt=DT)
+    task = TipVelocityTask([-1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+    secondary = [BaseHoldTask(), BoomPostureTask()]
+    per_label, whole, order = collections.defaultdict(list), [], []
+    for k in range(rounds + 1):
+        for sensed, v in states:
+            task.set_velocity(v)
+            t0 = time.perf_counter_ns()
+            ctrl.step(sensed, task, secondary)
+            t1 = time.perf_counter_ns()
+            if k == 0:
+                continue  # warm-up round
+            whole.append((t1 - t0) * 1e-3)
+            tick = collections.Counter()
+            for (_, a), (label, b) in zip(marks, marks[1:], strict=False):
+                tick[label] += (b - a) * 1e-3
+                if label not in order:
+                    order.append(label)
+            for label in order:
+                per_label[label].append(tick.get(label, 0.0))
+    print(f"{'section of a tick (default backend)':<36}{'median_us':>10}")
+    for label in order:
+        print(f"{label:<36}{np.median(per_label[label]):>10.2f}")
+    print(f"{'sum of the medians':<36}{sum(np.median(per_label[x]) for x in order):>10.2f}")
+    print(f"{'whole tick (with the timer reads)':<36}{np.median(whole):>10.2f}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--ticks", type=int, default=3000, help="ticks per backend, e.g. 3000")
+    parser.add_argument(
+        "--sections", action="store_true", help="only the time of each section of a tick (profile)"
+    )
     args = parser.parse_args(argv)
     robot = RobotParams()
     states = stroke_states(robot, args.ticks)
+    if args.sections:
+        time_sections(robot, states)
+        return 0
     warm = stroke_states(robot, 300, seed=1)
     print(f"# load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", file=sys.stderr)
     names = [*available(), *EXTRA_ROWS]
