@@ -174,7 +174,6 @@ class WholeBodyController:
         self._eye = np.eye(5)
         self._reg2 = self.regularisation * self._eye
         self._reg1 = self.regularisation_top * self._eye
-        self._f = np.zeros(3)
         self._p2 = self.regularisation * np.eye(5)
         self._p2_lin: list[np.ndarray] = []
         self._p2_rows: list[np.ndarray] = []
