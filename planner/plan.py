@@ -61,8 +61,6 @@ EXACT_PANELS = 30
 #: tile side of the heuristic set cover [m]: larger tiles (better covers, slower MILPs) on
 #: instances with at most TILE_SMALL_ROWS elements
 TILE_SMALL, TILE_LARGE, TILE_SMALL_ROWS = 20.0, 12.0, 3000
-#: uncovered areas below this are rounding, not gaps [m^2]
-AREA_EPS = 1e-6
 #: how many times a stance that cannot be driven to is replaced before giving up
 MAX_DRIVE_RETRIES = 25
 
