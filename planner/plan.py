@@ -473,13 +473,11 @@ def _build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray
             margin_here = min(margin_here, mm)
             ids_here.append(kid)
             kept.append(p)
-            fa, fb = panel.to_face(pa), panel.to_face(pb)
-            if axis == "slope":
-                off, b0, b1 = 0.5 * (fa[0] + fb[0]), fa[1], fb[1]
-            else:
-                off, b0, b1 = 0.5 * (fa[1] + fb[1]), fa[0], fb[0]
+            # areas from the exact lane geometry: rounding the file's numbers (<= 5e-7 m) must not
+            # open slivers between strokes that abut (overlap 0) or at split points
+            s = table.params[p.lane]
             covered_rects.setdefault(ln.panel, []).append(
-                stroke_rect(panel, axis, robot.pad_width, off, b0, b1))
+                stroke_rect(panel, axis, robot.pad_width, ln.offset, s[p.k0], s[p.k1]))
             strokes.append({
                 "id": kid, "panel": panel.id, "stance": sid[c],
                 "start": pa.tolist(), "end": pb.tolist(),

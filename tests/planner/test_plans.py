@@ -427,3 +427,22 @@ def test_walled_in_start_is_no_plan():
     site = Site(bounds=((-10.0, 14.0), (-10.0, 10.0)), start=(-5.0, 0.0, 0.0), keep_out=ring)
     with pytest.raises(NoPlanError, match="start pose .* cannot reach any stance"):
         plan_scenario(Scenario(name="ring", site=site, panels=base.panels, robot=base.robot))
+
+
+@pytest.mark.parametrize("mission", [{"return_to_start": False, "overlap": 0.0},
+                                     {"stroke_axis": "horizontal", "overlap": 0.3}])
+def test_mixed_faces_and_mission_settings(mission):
+    from control.params import MissionParams
+    from planner.field import Panel, Scenario, Site
+
+    panels = (Panel("FLAT", np.array([5.0, 0.0, 0.5]), 2.0, 1.0, 0.0, 0.0),  # horizontal: wrist cannot seat
+              Panel("T60", np.array([5.0, 6.0, 1.2]), 2.0, 1.5, math.radians(45), math.radians(60)),
+              Panel("NARROW", np.array([-4.0, 6.0, 2.0]), 0.2, 2.0, math.radians(-90), math.radians(90)))
+    site = Site(bounds=((-10.0, 14.0), (-10.0, 14.0)), start=(0.0, -5.0, math.radians(180)))
+    sc = Scenario(name="edge", site=site, panels=panels, mission=MissionParams(**mission))
+    plan = json.loads(dumps_plan(plan_scenario(sc)))
+    per_face = check_plan(plan, sc, allow_uncovered=True)
+    assert per_face["T60"] >= 0.995 and per_face["NARROW"] >= 0.995
+    (u,) = plan["uncovered"]
+    assert u["panel"] == "FLAT" and u["area"] == pytest.approx(2.0)
+    assert "alignment" in u["reason"] or "pitch" in u["reason"]

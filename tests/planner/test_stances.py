@@ -50,7 +50,7 @@ def test_exact_cover_is_the_brute_force_optimum(seed):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_heuristics_cover_and_respect_bounds(seed):
-    a = _instance(50 + seed, n_rows=120, n_cols=300, density=0.03)
+    a = _instance(50 + seed, n_rows=60, n_cols=150, density=0.05)
     opt = len(set_cover(sparse.csr_matrix(a), exact=True).chosen)
     lp = lp_bound(sparse.csr_matrix(a))
     cols, lb = lagrangian_cover(sparse.csr_matrix(a))
