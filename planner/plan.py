@@ -296,6 +296,12 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
             banned.add(int(c))
             drive_failures[int(c)] = "walled off from the start pose by obstacles or the bounds"
     walled = len(banned)
+    # tie-breaker between minimum covers: the smallest stability margin over what a candidate reaches
+    preference = np.full(len(fposes), 0.0)
+    if len(table.whole_cand):
+        worst = np.full(len(fposes), np.inf)
+        np.minimum.at(worst, table.whole_cand, table.whole_margin)
+        preference = np.where(np.isfinite(worst), worst, 0.0)
     lower_bound = None
     for _attempt in range(MAX_DRIVE_RETRIES + 1):
         mat, lanes_whole, runs = _elements(table, len(lanes), len(fposes), banned)
@@ -317,7 +323,7 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         tc = time.perf_counter()
         tile = TILE_SMALL if mat.shape[0] <= TILE_SMALL_ROWS else TILE_LARGE
         cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=False, positions=positions,
-                          tile=tile)
+                          tile=tile, preference=preference)
         cover_seconds = time.perf_counter() - tc
         bound_seconds = 0.0
         if with_bound and not cover.optimal:

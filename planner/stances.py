@@ -40,6 +40,8 @@ CLEARANCE = 0.05
 FLAT_TILT = math.radians(1.0)
 #: exact MILP on a connected component with at most this many candidate columns
 EXACT_MAX_COLUMNS = 400
+#: relative MIP gap of the second (preference) solve of exact covers
+PREFERENCE_GAP = 1e-3
 #: relative MIP gap accepted in each tile of a large field
 TILE_GAP = 0.05
 #: improvement passes over the tiles after the first cover (re-solve picks touching a tile)
@@ -128,13 +130,31 @@ class CoverResult:
     optimal: bool
 
 
-def _exact(a: sparse.csr_matrix) -> np.ndarray:
+def _exact(a: sparse.csr_matrix, preference: np.ndarray | None = None) -> np.ndarray:
+    """Minimum cover by MILP; among minimum covers, the one of largest total ``preference``.
+
+    Lexicographic: the count is minimised first (unit costs, so HiGHS can use
+    the integral objective), then a second MILP with the count fixed
+    maximises the preference (e.g. the stability margin of each candidate).
+    """
     n = a.shape[1]
-    res = milp(c=np.ones(n), constraints=LinearConstraint(a, lb=np.ones(a.shape[0]), ub=np.inf),
-               integrality=np.ones(n), bounds=(0, 1), options={"presolve": True, "mip_rel_gap": 0.0})
+    cover = LinearConstraint(a, lb=np.ones(a.shape[0]), ub=np.inf)
+    res = milp(c=np.ones(n), constraints=cover, integrality=np.ones(n), bounds=(0, 1),
+               options={"presolve": True, "mip_rel_gap": 0.0})
     if res.x is None:
         raise RuntimeError(f"set-cover MILP failed: {res.message}")
-    return np.flatnonzero(res.x > 0.5)
+    pick = np.flatnonzero(res.x > 0.5)
+    if preference is None or len(pick) <= 0:
+        return pick
+    pref = np.asarray(preference, dtype=float)
+    if np.ptp(pref) <= 0:
+        return pick
+    count = LinearConstraint(np.ones((1, n)), lb=len(pick), ub=len(pick))
+    res2 = milp(c=-(pref - pref.min()) / np.ptp(pref), constraints=[cover, count], integrality=np.ones(n),
+                bounds=(0, 1), options={"presolve": True, "mip_rel_gap": PREFERENCE_GAP})
+    if res2.x is None:
+        return pick
+    return np.flatnonzero(res2.x > 0.5)
 
 
 def _greedy(a: sparse.csc_matrix) -> np.ndarray:
@@ -395,7 +415,7 @@ def cover_lower_bound(a: sparse.spmatrix) -> float:
 
 
 def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True, positions: np.ndarray | None = None,
-              tile: float = 12.0) -> CoverResult:
+              tile: float = 12.0, preference: np.ndarray | None = None) -> CoverResult:
     """Minimum number of columns of the 0/1 matrix ``a`` (elements x candidates) covering every row.
 
     Args:
@@ -408,6 +428,8 @@ def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True, position
             (LP relaxation up to :data:`LP_MAX_NNZ` non-zeros, else Lagrangian).
         positions: (E, 2) ground position of every element [m], for tiling.
         tile: tile side [m].
+        preference: per candidate, larger is better; breaks ties between minimum
+            covers of components solved exactly.
     """
     a = sparse.csr_matrix(a, dtype=float)
     a.data[:] = 1.0
@@ -427,7 +449,7 @@ def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True, position
         cols = np.flatnonzero(col_label == comp)
         sub = a[rows][:, cols]
         if exact or len(cols) <= EXACT_MAX_COLUMNS:
-            pick = _exact(_dedupe_rows(sub))
+            pick = _exact(_dedupe_rows(sub), None if preference is None else np.asarray(preference)[cols])
             bound += len(pick)
         else:
             optimal = False
