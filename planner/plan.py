@@ -607,6 +607,13 @@ def dumps_plan(plan: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _file_mode() -> int:
+    """Permissions of a new file under the current umask (mkstemp would make it 0600)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def _atomic_write(path: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent))
     try:
@@ -614,6 +621,7 @@ def _atomic_write(path: Path, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -644,6 +652,7 @@ def write_plan(plan: dict, scenario: Scenario, outdir: str | Path) -> dict[str, 
     os.close(fd)
     try:
         draw_plan_map(plan, scenario, tmp)
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, png)
     finally:
         if os.path.exists(tmp):
