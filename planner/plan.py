@@ -425,7 +425,10 @@ def _build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray
         if b >= 0:
             stance_pose[b] = np.array([fposes[b][0], fposes[b][1], p[-1, 2]])
         else:
-            p[-1, :2] = start[:2]
+            # the return leg ends exactly on the start pose as the scenario gives it; when the tour
+            # winds (e.g. once around a lander) the continuous heading arrives a whole turn away, so the
+            # last step is a 2*pi relabelling of the same heading (0 rad after wrapping), not a turn
+            p[-1, :] = start
         cur_yaw = float(p[-1, 2])
         paths.append(p)
     n_st = len(seq)
@@ -571,6 +574,7 @@ def _densify(p: np.ndarray, checker: FootprintChecker, max_step: float = 0.25, m
     if len(p) < 2:
         return p
     d = np.diff(p, axis=0)
+    d[:, 2] = (d[:, 2] + math.pi) % (2.0 * math.pi) - math.pi  # wrapped: a 2*pi relabel is no turn
     gap = np.maximum(np.hypot(d[:, 0], d[:, 1]) / (max_step - 1e-6), np.abs(d[:, 2]) / (max_turn - 1e-6))
     if np.all(gap <= 1.0):
         return p
