@@ -15,8 +15,22 @@ from pathlib import Path
 
 from control.errors import InputError, LunarsweepError
 
+
+def _demo_scenario() -> Path:
+    """``scenarios/benchtop.yaml`` of the checkout, else the copy installed with the package."""
+    here = Path(__file__).resolve().parents[1] / "scenarios" / "benchtop.yaml"
+    if here.is_file():
+        return here
+    try:
+        from importlib.resources import files
+
+        return Path(str(files("lunarsweep_scenarios") / "benchtop.yaml"))
+    except (ImportError, ModuleNotFoundError, TypeError):
+        return here
+
+
 #: the scenario ``lunarsweep demo`` plans and simulates (the paper's benchtop experiment)
-DEMO_SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "benchtop.yaml"
+DEMO_SCENARIO = _demo_scenario()
 
 
 def _err(msg: str) -> None:
