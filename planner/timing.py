@@ -14,12 +14,17 @@ Per stroke (part of ``sweep_time``):
 
 Between two strokes of the same stance (part of ``sweep_time``): the boom
 moves from the end of one to the start of the next at the joint rate limits,
-all joints together, so the slowest joint sets the time
-(:func:`boom_move_time`), plus :data:`MOVE_OVERHEAD`.
+all joints together, so the slowest joint sets the cruise time
+(:func:`boom_move_time`); the speed ramps up over one period of the boom's
+bending mode at the start extension and down over one period at the target
+extension (:func:`move_ramp_time`, the runner's :class:`sim.motion.JointMove`
+profile: a ramp of one period leaves that mode at rest), plus
+:data:`MOVE_OVERHEAD` for the final servo correction.
 
 Per stance (part of ``mission_time`` only): deploy from the stowed boom
-:data:`STOW_Q` to the first stroke, stow after the last one, same joint-rate
-model.
+:data:`STOW_Q` to the first stroke (one move), stow after the last one in two
+moves, as the runner does: the extension retracts first (a long boom is not
+swung), then yaw and pitch return (:func:`stow_time`).
 
 Drives: ``drive_time = Σ length / robot.max_speed``.
 ``mission_time = drive_time + sweep_time + Σ (deploy + stow)``.
@@ -27,6 +32,7 @@ Drives: ``drive_time = Σ length / robot.max_speed``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -41,8 +47,10 @@ APPROACH_SPEED = 0.02
 SETTLE_TIME = 2.0
 #: retreat speed from the face after a stroke [m/s]
 LIFT_SPEED = 0.05
-#: fixed cost of each boom move between strokes (acceleration, settling) [s]
-MOVE_OVERHEAD = 1.0
+#: fixed cost of each boom move: the servo error correction at its end (at most this long) [s]
+MOVE_OVERHEAD = 0.2
+#: bounds of a move's speed ramps [s] (one bending period, clipped)
+MOVE_RAMP_LIMITS = (0.5, 8.0)
 #: boom pose while driving: yaw 0, pitch 0, extension at its lower limit (filled in per robot)
 STOW_Q = (0.0, 0.0, None)
 
@@ -52,10 +60,46 @@ def stow_q(robot: RobotParams) -> np.ndarray:
     return np.array([STOW_Q[0], STOW_Q[1], robot.extension_limits[0]])
 
 
+def boom_period(robot: RobotParams, ext: float) -> float:
+    """Period [s] of the boom's first bending mode at extension ``ext`` [m] (nominal lumped model).
+
+    ``T = 2π sqrt(I / k)``, ``I = ρ e³/3 + m_tip e²`` about the pivot, ``k`` the smaller of the
+    yaw and pitch stiffnesses.
+    """
+    inertia = robot.linear_density * ext**3 / 3.0 + robot.tip_mass * ext**2
+    k = min(robot.yaw_stiffness, robot.pitch_stiffness)
+    return 2.0 * math.pi * math.sqrt(inertia / k)
+
+
+def move_ramp_time(robot: RobotParams, ext: float) -> float:
+    """Speed ramp [s] of a boom move at extension ``ext`` [m]: one bending period, clipped to
+    :data:`MOVE_RAMP_LIMITS`."""
+    lo, hi = MOVE_RAMP_LIMITS
+    return min(max(boom_period(robot, float(ext)), lo), hi)
+
+
 def boom_move_time(q_from: Sequence[float], q_to: Sequence[float], robot: RobotParams) -> float:
-    """Time [s] of a coordinated joint move at the joint rate limits (slowest joint), plus overhead."""
-    dq = np.abs(np.asarray(q_to, dtype=float) - np.asarray(q_from, dtype=float))
-    return float(np.max(dq / np.asarray(robot.joint_rates, dtype=float))) + MOVE_OVERHEAD
+    """Time [s] of a coordinated joint move ``q_from → q_to``.
+
+    Cruise at the joint rate limits (slowest joint), speed ramps of :func:`move_ramp_time` at
+    the start and target extensions (a trapezoid: each ramp adds half its duration), plus
+    :data:`MOVE_OVERHEAD`. A move of zero length takes :data:`MOVE_OVERHEAD`.
+    """
+    q0 = np.asarray(q_from, dtype=float)
+    q1 = np.asarray(q_to, dtype=float)
+    cruise = float(np.max(np.abs(q1 - q0) / np.asarray(robot.joint_rates, dtype=float)))
+    if cruise <= 0:
+        return MOVE_OVERHEAD
+    ramps = 0.5 * (move_ramp_time(robot, q0[2]) + move_ramp_time(robot, q1[2]))
+    return cruise + ramps + MOVE_OVERHEAD
+
+
+def stow_time(q_from: Sequence[float], robot: RobotParams) -> float:
+    """Time [s] to stow from ``q_from``: retract the extension, then return yaw and pitch."""
+    q0 = np.asarray(q_from, dtype=float)
+    stow = stow_q(robot)
+    retracted = np.array([q0[0], q0[1], stow[2]])
+    return boom_move_time(q0, retracted, robot) + boom_move_time(retracted, stow, robot)
 
 
 def stroke_time(length: float, speed: float) -> float:
@@ -80,5 +124,5 @@ def stance_times(strokes: list[tuple[float, float, Sequence[float], Sequence[flo
         if i > 0:
             sweep += boom_move_time(strokes[i - 1][3], q0, robot)
     stow = stow_q(robot)
-    deploy = boom_move_time(stow, strokes[0][2], robot) + boom_move_time(strokes[-1][3], stow, robot)
+    deploy = boom_move_time(stow, strokes[0][2], robot) + stow_time(strokes[-1][3], robot)
     return sweep, deploy
