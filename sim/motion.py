@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from planner.timing import boom_period  # noqa: F401  (re-exported: one model for runner and planner)
 from wbc.deflection import deflect
 from wbc.kinematics import wrap_angle
 from wbc.params import RobotParams
@@ -171,17 +172,6 @@ class JointMove:
 
     def done(self, t: float) -> bool:
         return t - self.t0 >= self.duration
-
-
-def boom_period(robot: RobotParams, ext: float) -> float:
-    """Period [s] of the boom's first bending mode at extension ``ext`` (nominal lumped model).
-
-    ``T = 2π sqrt(I / k)``, ``I = ρ e³/3 + m_tip e²`` about the pivot, ``k`` the smaller of the
-    yaw and pitch stiffnesses.
-    """
-    inertia = robot.linear_density * ext**3 / 3.0 + robot.tip_mass * ext**2
-    k = min(robot.yaw_stiffness, robot.pitch_stiffness)
-    return 2.0 * math.pi * math.sqrt(inertia / k)
 
 
 class PathFollower:

@@ -47,7 +47,7 @@ from control.tangential import TangentialGains
 from planner import timing
 from planner.coverage import coverage_areas
 from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
-from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, boom_period, inverse_jacobian
+from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, inverse_jacobian
 from sim.perturb import PlantPerturbation
 from sim.plant import Plant, PlantConfig
 from sim.sensors import Readings, SensorSuite
@@ -280,8 +280,8 @@ class MissionRunner:
         """
         r = self.readings
         # ramps of one bending period at the start and at the target extension (no residual ringing)
-        ta = min(max(boom_period(self.robot, float(r.q[2])), 0.5), 8.0)
-        td = min(max(boom_period(self.robot, float(q_target[2])), 0.5), 8.0)
+        ta = timing.move_ramp_time(self.robot, float(r.q[2]))
+        td = timing.move_ramp_time(self.robot, float(q_target[2]))
         mv = JointMove(self.t, r.q, q_target, self.rates, accel_time=ta, decel_time=td)
         t_end = self.t + mv.duration
         thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
@@ -306,7 +306,7 @@ class MissionRunner:
             else:
                 self._step(phase, 0.0, 0.0, rate)
         # servo error correction: close the remaining gap on the encoders
-        for _ in range(int(0.2 / self.dt)):
+        for _ in range(int(timing.MOVE_OVERHEAD / self.dt)):
             e = np.asarray(q_target) - self.readings.q
             if np.all(np.abs(e) < 1e-4):
                 break
