@@ -8,7 +8,8 @@ then report what the QP achieved with :meth:`StrokeController.take_achieved`
 (anti-windup, and the normal travel that ends LIFTOFF and RETRACT). Stop when
 :attr:`StrokeController.finished`.
 
-Per phase: APPROACH ``v_n = approach_speed``; SETTLE admittance; SWEEP
+Per phase: APPROACH ``v_n = approach_speed`` and an in-plane correction onto the stroke's
+(re)start point from the vision estimate (:meth:`TangentialLoop.approach_command`); SETTLE admittance; SWEEP
 admittance + tangential loop; LIFTOFF ``v_n = −liftoff_speed``; RETRACT
 ``v_n = −retract_speed``; HOLD, DONE, ABORTED zero. At contact the
 admittance starts from the approach speed (bumpless) or, when that would make
@@ -167,6 +168,7 @@ class StrokeController:
         v_n = v_t = v_l = 0.0
         if phase == Phase.APPROACH:
             v_n = cfg.approach_speed
+            v_t, v_l = self.tangential.approach_command(t)
         elif phase in (Phase.SETTLE, Phase.SWEEP):
             if mon.fresh:
                 if not (k_eq is not None and math.isfinite(k_eq) and k_eq > 0):

@@ -49,6 +49,9 @@ class TangentialGains:
         end_timeout: ... or this long after the reference reached ``L`` [s].
         max_estimate_age: estimates older than this are ignored [s].
         compensate_latency: compare the estimate with the reference at its capture time.
+        approach_gain: in-plane gain while approaching [1/s]: before contact the pad is steered onto
+            the (re)start point of the stroke from the vision estimate (0 = no correction), so the
+            sweep does not start with a position-error step.
     """
 
     gain: float = 1.0
@@ -59,9 +62,18 @@ class TangentialGains:
     end_timeout: float = 5.0
     max_estimate_age: float = 0.5
     compensate_latency: bool = True
+    approach_gain: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("gain", "lateral_gain", "ramp_time", "end_tolerance", "end_timeout", "max_estimate_age"):
+        for name in (
+            "gain",
+            "lateral_gain",
+            "ramp_time",
+            "end_tolerance",
+            "end_timeout",
+            "max_estimate_age",
+            "approach_gain",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ControlError(f"tangential {name} must be finite and >= 0, got {v!r}")
@@ -222,6 +234,23 @@ class TangentialLoop:
         return None
 
     # -- command -------------------------------------------------------------------
+    def approach_command(self, t: float) -> tuple[float, float]:
+        r"""In-plane ``(v_t, v_l)`` [m/s] that steers the free pad onto the (re)start point.
+
+        ``v_t = K_a (s_0 − ŝ)``, ``v_l = −K_a l̂`` with ``s_0`` the :attr:`resume_point`
+        (the stroke start for a first approach), from the latest estimate no older than
+        ``max_estimate_age`` (else zero), capped like the sweep command. Used before
+        contact, where an in-plane motion costs no force; in contact it would wind the boom
+        up against the pad's stiction.
+        """
+        g, est = self.gains, self._estimate
+        if est is None or g.approach_gain <= 0 or t - est[2] > g.max_estimate_age:
+            return 0.0, 0.0
+        cap = g.speed_cap_factor * self.speed
+        v_t = g.approach_gain * (self._resume_s - est[0])
+        v_l = -g.approach_gain * est[1]
+        return min(max(v_t, -cap), cap), min(max(v_l, -cap), cap)
+
     def update(self, t: float) -> tuple[float, float]:
         """``(v_t, v_l)`` [m/s] at ``t``: recomputed at the loop rate, held in between."""
         if self._ref is None:

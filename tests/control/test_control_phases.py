@@ -93,9 +93,11 @@ def test_contact_loss_reapproaches_and_resumes_where_lost():
     assert second["s_start"] <= s_lost + 0.002  # never skips a stretch
     assert first["s_end"] == second["s_start"]
     assert second["s_end"] == pytest.approx(0.3, abs=0.01)
-    # the pad did not move along the stroke while re-approaching
+    # the pad did not move along the stroke while re-approaching (the in-plane correction of the
+    # approach only holds it on the resume point against the vision noise)
     re = (log["t"] > lost["t"]) & (log["t"] < second["t_start"])
-    assert np.all(log["cmd"][re, 1] == 0.0)
+    assert np.all(np.abs(log["tip"][re][:, 2] - 1.0 - s_lost) < 0.01)
+    assert np.all(np.abs(log["cmd"][re, 1]) <= ctrl.tangential.gains.approach_gain * 0.03)
 
 
 @pytest.mark.parametrize("kind", ("none", "nan", "frozen"))

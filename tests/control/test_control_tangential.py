@@ -108,3 +108,30 @@ def test_bad_settings_raise():
         TangentialGains(gain=-1.0)
     with pytest.raises(ControlError):
         TangentialGains(speed_cap_factor=0.5)
+
+
+def test_approach_command_steers_the_free_pad_onto_the_start_point():
+    """Before contact the in-plane command is K_a (s0 - s_hat), -K_a l_hat from fresh estimates, capped,
+    zero without a fresh estimate; on a free pad (x' = v) with vision latency it converges."""
+    g = TangentialGains(approach_gain=0.3, max_estimate_age=0.5)
+    loop = TangentialLoop(0.8, 0.05, 10.0, g)
+    assert loop.approach_command(0.0) == (0.0, 0.0)  # no estimate yet
+    loop.observe(0.02, -0.01, 0.0)
+    v_t, v_l = loop.approach_command(0.1)
+    assert v_t == pytest.approx(-0.3 * 0.02) and v_l == pytest.approx(0.3 * 0.01)
+    assert loop.approach_command(0.6) == (0.0, 0.0)  # the estimate is too old
+    loop.observe(1.0, 1.0, 0.7)
+    assert loop.approach_command(0.75) == (pytest.approx(-0.1), pytest.approx(-0.1))  # capped at 2 x speed
+    # closed loop: 10 Hz estimates delivered 50 ms after capture, 500 Hz command
+    loop = TangentialLoop(0.8, 0.05, 10.0, g)
+    pos = np.array([0.06, -0.08])
+    dt, pending = 0.002, []
+    for k in range(int(20.0 / dt)):
+        t = k * dt
+        if k % 50 == 0:
+            pending.append((t + 0.05, pos.copy(), t))
+        while pending and pending[0][0] <= t:
+            _, p, tc = pending.pop(0)
+            loop.observe(float(p[0]), float(p[1]), tc)
+        pos += dt * np.array(loop.approach_command(t))
+    assert np.all(np.abs(pos) < 0.003)
