@@ -23,6 +23,12 @@ stiction); the end ramp stops the pad at the face edge instead of overshooting
 it. Progress is the estimate's arc length clipped to ``[0, L]``.
 
 Estimates older than ``max_estimate_age`` are not used (feedforward only).
+
+Stiction (``TangentialGains.stick_hold``): on a long compliant boom the tangential stiffness at
+the pad is only ``≈ k/e²`` (3 N/m at 8 m), so the servos must wind the boom ``μ_s N / k_t``
+(0.3 m) before the pad breaks away. While it is stuck the loop winds at the feedforward speed
+only (the position correction would add up to the speed cap and release the pad violently), and
+at break-away the reference restarts at the pad, with its ramp.
 """
 
 from __future__ import annotations
@@ -52,6 +58,12 @@ class TangentialGains:
         approach_gain: in-plane gain while approaching [1/s]: before contact the pad is steered onto
             the (re)start point of the stroke from the vision estimate (0 = no correction), so the
             sweep does not start with a position-error step.
+        stick_hold: stiction anti-windup at the start of a (re)started sweep: until the estimate
+            shows the pad ``breakaway_distance`` past where the sweep began, the along-stroke
+            correction never adds speed (the servos wind the compliant boom up at the feedforward
+            speed only, not at the speed cap), and at break-away the reference restarts from the
+            pad's estimate with its ramp, so the lag accumulated while stuck is not caught up.
+        breakaway_distance: pad travel that counts as break-away [m] (4 sigma of the vision noise).
     """
 
     gain: float = 1.0
@@ -63,6 +75,8 @@ class TangentialGains:
     max_estimate_age: float = 0.5
     compensate_latency: bool = True
     approach_gain: float = 0.3
+    stick_hold: bool = True
+    breakaway_distance: float = 0.02
 
     def __post_init__(self) -> None:
         for name in (
@@ -73,6 +87,7 @@ class TangentialGains:
             "end_timeout",
             "max_estimate_age",
             "approach_gain",
+            "breakaway_distance",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -158,6 +173,7 @@ class TangentialLoop:
         self._estimate: tuple[float, float, float] | None = None  # (s, lateral, capture time)
         self._resume_s = 0.0
         self._finished_at: float | None = None
+        self._stuck_at: float | None = None
         self._lag: float | None = None  # [m] filtered s_task(t_m) − ŝ of the running segment
 
     # -- reference -----------------------------------------------------------------
@@ -175,6 +191,8 @@ class TangentialLoop:
         s0 = self._resume_s if s0 is None else s0
         s0 = min(max(float(s0), 0.0), self.length)
         self._ref = RampReference(t, s0, self.length, self.speed, self.gains.ramp_time)
+        est = self._estimate
+        self._stuck_at = est[0] if (est is not None and self.gains.stick_hold) else None
         self._next_update = t
         self._finished_at = None
         self._lag = None
@@ -261,10 +279,22 @@ class TangentialLoop:
         feedforward = (ref.position(t + self.period) - ref.position(t)) / self.period
         v_t, v_l = feedforward, 0.0
         est = self._estimate
+        if self._stuck_at is not None and est is not None and est[0] - self._stuck_at > g.breakaway_distance:
+            # the pad broke away: the reference restarts where the pad is, with its ramp (no catch-up
+            # of the lag the stuck pad accumulated, which would shoot the released pad ahead)
+            self._stuck_at = None
+            self._ref = ref = RampReference(
+                t, min(max(est[0], 0.0), self.length), self.length, self.speed, g.ramp_time
+            )
+            feedforward = (ref.position(t + self.period) - ref.position(t)) / self.period
+            v_t = feedforward
         if est is not None and t - est[2] <= g.max_estimate_age:
             s_hat, l_hat, t_meas = est
             s_cmp = ref.position(t_meas) if g.compensate_latency else ref.position(t)
-            v_t += g.gain * (s_cmp - s_hat)
+            corr = g.gain * (s_cmp - s_hat)
+            if self._stuck_at is not None:
+                corr = min(corr, 0.0)  # stuck: wind up at the feedforward speed only (anti-windup)
+            v_t += corr
             v_l = -g.lateral_gain * l_hat
         cap = g.speed_cap_factor * self.speed
         self._held = (min(max(v_t, -cap), cap), min(max(v_l, -cap), cap))

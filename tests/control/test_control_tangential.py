@@ -1,5 +1,7 @@
 """Tangential loop: reference ramps, zero-order hold, tracking from noisy delayed estimates, resume."""
 
+import math
+
 import numpy as np
 import pytest
 from control_kit import DelayedCamera
@@ -135,3 +137,34 @@ def test_approach_command_steers_the_free_pad_onto_the_start_point():
             loop.observe(float(p[0]), float(p[1]), tc)
         pos += dt * np.array(loop.approach_command(t))
     assert np.all(np.abs(pos) < 0.003)
+
+
+def test_stuck_pad_winds_at_the_feedforward_speed_then_the_reference_restarts_at_break_away():
+    """Stiction anti-windup: while the estimate stays where the sweep began the command is never
+    above the feedforward (no catch-up of the growing lag); once the pad is seen 2 cm on, the
+    reference restarts there with its ramp."""
+    V = 0.05
+    loop = TangentialLoop(0.8, V, 10.0, TangentialGains(gain=1.0, ramp_time=1.0))
+    loop.observe(0.0, 0.0, -0.05)
+    loop.start(0.0)
+    t = 0.0
+    while t < 6.0:  # stuck: the estimates do not move
+        loop.observe(0.001 * math.sin(7 * t), 0.0, t - 0.05)
+        v_t, _ = loop.update(t)
+        ref = loop._ref
+        ff = (ref.position(t + loop.period) - ref.position(t)) / loop.period
+        assert v_t <= ff + 1e-12
+        t += loop.period
+    assert loop.reference(t)[0] > 0.2  # the reference ran on while the pad was stuck
+    loop.observe(0.03, 0.0, t - 0.05)  # break-away
+    loop.update(t)
+    s_ref, v_ref = loop.reference(t)
+    assert s_ref == pytest.approx(0.03) and v_ref == pytest.approx(0.0)
+    # without the hold the same stuck pad is driven at the speed cap
+    free = TangentialLoop(0.8, V, 10.0, TangentialGains(gain=1.0, ramp_time=1.0, stick_hold=False))
+    free.observe(0.0, 0.0, -0.05)
+    free.start(0.0)
+    for k in range(60):
+        free.observe(0.0, 0.0, k * 0.1 - 0.05)
+        v_free, _ = free.update(k * 0.1)
+    assert v_free == pytest.approx(2 * V)
