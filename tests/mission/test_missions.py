@@ -48,24 +48,19 @@ def _run(name: str, perturbation: PlantPerturbation | None = None, tmp_factory=N
 #: turns them into failures, so this table must then shrink). See the issue-6 report.
 STICTION = (
     "pad stiction on the soft boom: the sweep starts with the pad stuck while the servos wind the "
-    "boom up (tangential stiffness k/e^2 ~ 3 N/m at 8 m), then it breaks away"
+    "boom up (tangential stiffness k/e^2 ~ 3 N/m at 8 m) and the normal force error peaks within the "
+    "first 50 ms of the sweep, before the anti-windup (control.tangential stick_hold) matters"
 )
+#: figures measured on the plans of the planner before 1b9f7a5 (stances at 9.7 m, 4.4 m, 8.2 m); see
+#: the issue-6 report for the commands
 KNOWN_GAPS = {
-    ("vsat_strip", "peak"): "1.23 N at sweep start (1 N asked): " + STICTION,
-    (
-        "vsat_strip",
-        "time",
-    ): "+14.3 % (194.5 s vs 170.2 s): the planner's time model has no boom preload "
-    "(F_d/k_eq = 0.5 m of servo "
-    "travel to press 2 N at 9.7 m, unwound again at lift-off) nor approach bounces",
-    ("tilted_row", "rms"): "0.168 N on K0001 (0.15 N asked): " + STICTION,
-    ("tilted_row", "peak"): "1.36 N at sweep start (1 N asked): " + STICTION,
-    ("tilted_row", "time"): "+10.2 % (10 % asked): lift-off unwinds the boom preload, approach bounces",
-    ("keepout_drive", "ran"): "the stroke is aborted: at 8.2 m the stuck pad breaks away, shoots ahead and "
-    "contact chatters (approach/settle) until the retract: " + STICTION,
-    ("keepout_drive", "coverage"): "0.81 of the face: the aborted stroke",
-    ("keepout_drive", "rms"): "0.557 N: the contact chatter of the aborted stroke",
-    ("keepout_drive", "time"): "+12.6 %: the contact chatter and the preload",
+    ("vsat_strip", "peak"): "1.21 N at sweep start (1 N asked): " + STICTION,
+    ("tilted_row", "rms"): "0.167 N on K0001, 0.120 N on K0002 (0.15 N asked): " + STICTION,
+    ("tilted_row", "peak"): "1.34 N on K0001 at sweep start, 0.55 N on K0002 (1 N asked): " + STICTION,
+    ("keepout_drive", "rms"): "0.45 N at 8.2 m: the stroke now runs to its end (coverage 0.995) but "
+    "the stuck pad still breaks away in stick-slip cycles along the stroke",
+    ("keepout_drive", "time"): "+17.8 %: the stick-slip re-approaches and the boom preload unwind at "
+    "lift-off (F_d/k_eq, not in planner.timing: its stroke rows carry no face normal)",
 }
 
 
@@ -164,12 +159,12 @@ ROBUST = {
 
 
 ROBUST_GAPS = {
-    "stiffness_x1.5": "K0001 aborted: with the plant 1.5x stiffer than assumed the force loop (gains "
-    "scheduled on the assumed k_eq) rings against the pinned-boom mode and never settles "
-    "within 20 s (phase machine retracts); no tip-over, force below the limit",
-    "stiffness_x0.5": "both strokes aborted: the boom sags twice as much as the controller's sag model, the "
-    "pad ends more than the 0.3 m approach budget from the face (APPROACH has no in-plane "
-    "or standoff correction from vision); no tip-over, no contact",
+    "stiffness_x1.5": "both strokes aborted: with the plant 1.5x stiffer than assumed K0001's force "
+    "settles into a limit cycle (+-0.3 N, period ~1.5 s) and never holds |F - F_d| <= 0.2 N for "
+    "0.5 s within 20 s; K0002 finds no contact; no tip-over, force below the limit",
+    "stiffness_x0.5": "both strokes aborted: the boom sags twice as much as the controller's sag model "
+    "and the pad passes the face plane beside the face (vision: 0.14-0.38 m behind it), so approaching "
+    "never makes contact; no tip-over, no contact",
 }
 
 
