@@ -182,6 +182,8 @@ def build_mjcf(robot: RobotParams, panels, gravity: float, config: PlantConfig, 
         )
     pw = robot.pad_width
     x0, y0, yaw0 = (float(v) for v in base_pose)
+    # the body starts turned by yaw0, so the drive slides' axes are given turned back by -yaw0: they move
+    # the base along the site's x and y whatever the start heading (odometry reads them as site x, y)
     return f"""<mujoco model="lunarsweep_plant">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{_f(config.timestep)}" gravity="0 0 {_f(-gravity)}" integrator="implicitfast"/>
@@ -193,8 +195,8 @@ def build_mjcf(robot: RobotParams, panels, gravity: float, config: PlantConfig, 
           rgba="0.5 0.5 0.5 1"/>
 {chr(10).join(panel_xml)}
     <body name="base" pos="{_f(x0)} {_f(y0)} 0" euler="0 0 {_f(yaw0)}">
-      <joint name="base_x" type="slide" axis="1 0 0" ref="{_f(x0)}"/>
-      <joint name="base_y" type="slide" axis="0 1 0" ref="{_f(y0)}"/>
+      <joint name="base_x" type="slide" axis="{_f(math.cos(yaw0))} {_f(-math.sin(yaw0))} 0" ref="{_f(x0)}"/>
+      <joint name="base_y" type="slide" axis="{_f(math.sin(yaw0))} {_f(math.cos(yaw0))} 0" ref="{_f(y0)}"/>
       <joint name="base_yaw" type="hinge" axis="0 0 1" ref="{_f(yaw0)}"/>
       <joint name="base_z" type="slide" axis="0 0 1"/>
       <joint name="base_pitch" type="hinge" axis="0 1 0" range="-1.2 1.2"/>
