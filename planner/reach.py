@@ -11,6 +11,13 @@ also asks for the same margin with no contact force (the boom's own weight,
 during approach and lift-off), which the spec does not require but the
 mission needs.
 
+The plan's joints are those of the pad point (the boom as it actually sits);
+the servos sit off them by the lumped compliances' static deflection under
+the boom's weight and the contact force (``servo = q - τ/k``). A point also
+needs the servo configuration that presses on it inside the joint limits, or
+the mission could not execute it (:data:`SERVO`); the spec does not ask for
+this, the simulated missions do.
+
 Every check keeps a small safety distance :data:`SAFETY` inside its bound so
 that numbers rounded for the plan file still satisfy the bound.
 
@@ -38,9 +45,35 @@ YAW = 16  #: outside the boom yaw limits
 ALIGN = 32  #: boom axis too far from the face's inward normal
 STABILITY = 64  #: stability margin too small at the mission force
 STABILITY_FREE = 128  #: stability margin too small with no contact force
+SERVO = 256  #: the servos holding the deflected boom on the point (pressing) would leave the limits
+
+#: room the servos keep inside the yaw and pitch limits while pressing [rad]: the admittance and the
+#: approach move the boom along the face normal, and the controller's limit bounds slow it near a limit
+SERVO_RESERVE = 0.05
 
 #: the bits in the order used to explain failures
-ALL_BITS = (EXT_MAX, EXT_MIN, PITCH_MAX, PITCH_MIN, YAW, ALIGN, STABILITY, STABILITY_FREE)
+ALL_BITS = (EXT_MAX, EXT_MIN, PITCH_MAX, PITCH_MIN, YAW, ALIGN, STABILITY, STABILITY_FREE, SERVO)
+
+
+def servo_joints(robot: RobotParams, gravity: float, qyaw, pitch, ext, fx, fy, fz):
+    r"""Servo yaw and pitch [rad] that hold the compliant boom at ``(qyaw, pitch, ext)``.
+
+    The lumped springs carry the static torque of the boom's weight and of the
+    force ``f`` on the pad (base frame [N]) at the actual configuration, so
+    ``servo = q - τ/k`` with
+
+    .. math::
+        τ_θ = e\,(-\sin θ\cos ψ f_x - \sin θ \sin ψ f_y + \cos θ f_z)
+              - g \cos θ\,(ρ e^2/2 + m_t e),\qquad
+        τ_ψ = e \cos θ\,(-\sin ψ f_x + \cos ψ f_y).
+    """
+    sp, cp = np.sin(pitch), np.cos(pitch)
+    sy, cy = np.sin(qyaw), np.cos(qyaw)
+    tau_p = ext * (-sp * cy * fx - sp * sy * fy + cp * fz) - gravity * cp * (
+        0.5 * robot.linear_density * ext * ext + robot.tip_mass * ext
+    )
+    tau_y = ext * cp * (-sy * fx + cy * fy)
+    return qyaw - tau_y / robot.yaw_stiffness, pitch - tau_p / robot.pitch_stiffness
 
 
 class ReachModel:
@@ -67,15 +100,16 @@ class ReachModel:
         """Boom joints ``[yaw, pitch, ext]`` (..., 3) for pad points, relative to the base."""
         return inverse(base, points, self.robot)
 
-    def margin(self, base: np.ndarray, q: np.ndarray, normals: np.ndarray, force: float | None = None
-               ) -> np.ndarray:
+    def margin(
+        self, base: np.ndarray, q: np.ndarray, normals: np.ndarray, force: float | None = None
+    ) -> np.ndarray:
         """Spec stability margin [m] at ``force`` (default: the mission force)."""
         f = self.force if force is None else float(force)
-        return stability_margin(np.asarray(base, dtype=float)[..., 2], q, normals, f, self.robot,
-                                self.gravity)
+        return stability_margin(
+            np.asarray(base, dtype=float)[..., 2], q, normals, f, self.robot, self.gravity
+        )
 
-    def check(self, base: np.ndarray, points: np.ndarray, normals: np.ndarray,
-              with_margin: bool = False):
+    def check(self, base: np.ndarray, points: np.ndarray, normals: np.ndarray, with_margin: bool = False):
         """Failure bits per point (0 where reachable), fast path.
 
         Same result as :meth:`check_reference` (which calls the shared
@@ -139,13 +173,25 @@ class ReachModel:
         code |= np.where((den > 0) & (margin >= self.min_margin), 0, STABILITY)
         margin0 = np.minimum(hx - np.abs(sx / m_all), hy - np.abs(sy / m_all))
         code |= np.where(margin0 >= self.min_margin, 0, STABILITY_FREE)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            pitch = np.arctan2(rz, np.sqrt(horiz2))
+            code |= self._servo_bits(qyaw, pitch, ext, fx, fy, fz)
         code = code.astype(np.int32)
         if with_margin:
             return code, margin
         return code
 
-    def check_reference(self, base: np.ndarray, points: np.ndarray, normals: np.ndarray,
-                        with_margin: bool = False):
+    def _servo_bits(self, qyaw, pitch, ext, fx, fy, fz):
+        """:data:`SERVO` where the servo configuration holding ``(qyaw, pitch, ext)`` leaves the limits."""
+        ys, ps = servo_joints(self.robot, self.gravity, qyaw, pitch, ext, fx, fy, fz)
+        lo, hi = self.lower[:2] + SERVO_RESERVE, self.upper[:2] - SERVO_RESERVE
+        bad = (ys > hi[0]) | (ys < lo[0]) | (ps > hi[1]) | (ps < lo[1])
+        bad |= (ext > self.upper[2]) | (ext < self.lower[2])
+        return np.where(bad, SERVO, 0)
+
+    def check_reference(
+        self, base: np.ndarray, points: np.ndarray, normals: np.ndarray, with_margin: bool = False
+    ):
         """Failure bits per point with the shared kinematics and stability functions.
 
         Slower than :meth:`check`; used to verify the final plan. Arguments as there.
@@ -168,6 +214,11 @@ class ReachModel:
         code |= np.where(~(m >= self.min_margin), STABILITY, 0).astype(np.int32)
         m0 = self.margin(base, q, normals, force=0.0)
         code |= np.where(~(m0 >= self.min_margin), STABILITY_FREE, 0).astype(np.int32)
+        c, s = np.cos(base[..., 2]), np.sin(base[..., 2])
+        nx, ny, nz = normals[..., 0], normals[..., 1], normals[..., 2]
+        nbx, nby = c * nx + s * ny, -s * nx + c * ny
+        f = self.force
+        code |= self._servo_bits(q[..., 0], q[..., 1], q[..., 2], f * nbx, f * nby, f * nz).astype(np.int32)
         if with_margin:
             return code, m
         return code

@@ -34,6 +34,7 @@ from planner.reach import (
     EXT_MIN,
     PITCH_MAX,
     PITCH_MIN,
+    SERVO,
     STABILITY,
     STABILITY_FREE,
     YAW,
@@ -59,6 +60,8 @@ def _bit_text(bit: int, scenario: Scenario) -> str:
         ALIGN: f"wrist alignment over {math.degrees(r.wrist_alignment):g} deg",
         STABILITY: f"stability margin below {r.stability_margin:g} m at {m.force:g} N",
         STABILITY_FREE: f"stability margin below {r.stability_margin:g} m under the boom's own weight",
+        SERVO: "joint limits once the boom's sag and the contact force deflect it (the servos would have to "
+        "go past a limit to press there)",
     }[bit]
 
 
