@@ -51,15 +51,17 @@ STICTION = (
     "boom up (tangential stiffness k/e^2 ~ 3 N/m at 8 m) and the normal force error peaks within the "
     "first 50 ms of the sweep, before the anti-windup (control.tangential stick_hold) matters"
 )
-#: figures measured on the plans of the planner before 1b9f7a5 (stances at 9.7 m, 4.4 m, 8.2 m); see
-#: the issue-6 report for the commands
+#: figures measured on the current plans (stances at 8.0 m, 3.2-3.7 m and 1.2 m reach) with
+#: ``python benchmarks/mission_figures.py`` (the same runs of :func:`_run`: WBC every 5th tick, seed 0)
 KNOWN_GAPS = {
-    ("vsat_strip", "peak"): "1.21 N at sweep start (1 N asked): " + STICTION,
-    ("tilted_row", "rms"): "0.167 N on K0001, 0.120 N on K0002 (0.15 N asked): " + STICTION,
-    ("tilted_row", "peak"): "1.34 N on K0001 at sweep start, 0.55 N on K0002 (1 N asked): " + STICTION,
-    ("keepout_drive", "rms"): "0.45 N at 8.2 m: the stroke now runs to its end (coverage 0.995) but "
-    "the stuck pad still breaks away in stick-slip cycles along the stroke",
-    ("keepout_drive", "time"): "+17.8 %: the stick-slip re-approaches and the boom preload unwind at "
+    ("vsat_strip", "peak"): "1.28 N at sweep start (1 N asked): " + STICTION,
+    ("tilted_row", "rms"): "0.242 N on K0001, 0.118 N on K0002 (0.15 N asked): " + STICTION,
+    ("tilted_row", "peak"): "1.23 N on K0001 at sweep start, 0.46 N on K0002 (1 N asked): " + STICTION,
+    ("tilted_row", "time"): "+13.7 % (10 % asked): the boom preload unwind at lift-off (F_d/k_eq) and the "
+    "approach bounces are not in planner.timing",
+    ("keepout_drive", "rms"): "0.83 N at 1.2 m reach: the stroke runs to its end (coverage 1.0) but the "
+    "pad sticks and slips along the stroke on the stiff short boom",
+    ("keepout_drive", "time"): "+16.8 %: the stick-slip re-approaches and the boom preload unwind at "
     "lift-off (F_d/k_eq, not in planner.timing: its stroke rows carry no face normal)",
 }
 
@@ -159,9 +161,6 @@ ROBUST = {
 
 
 ROBUST_GAPS = {
-    "stiffness_x1.5": "both strokes aborted: with the plant 1.5x stiffer than assumed K0001's force "
-    "settles into a limit cycle (+-0.3 N, period ~1.5 s) and never holds |F - F_d| <= 0.2 N for "
-    "0.5 s within 20 s; K0002 finds no contact; no tip-over, force below the limit",
     "stiffness_x0.5": "both strokes aborted: the boom sags twice as much as the controller's sag model "
     "and the pad passes the face plane beside the face (vision: 0.14-0.38 m behind it), so approaching "
     "never makes contact; no tip-over, no contact",
