@@ -29,6 +29,9 @@ import numpy as np
 from sim.perturb import PlantPerturbation
 from sim.plant import Plant
 
+#: normal draws per block of the force noise (3 per reading)
+_NOISE_BLOCK = 512
+
 
 @dataclass(frozen=True)
 class Readings:
@@ -66,16 +69,30 @@ class ForceSensor:
         self.rng = rng
         self.pert = perturbation
         self.last_time = -math.inf
+        # standard normals drawn in blocks: the same stream as one ``standard_normal(3)`` per reading
+        self._buf: list[float] = []
+        self._k = 0
+
+    def _noise3(self) -> tuple[float, float, float]:
+        k = self._k
+        if k + 3 > len(self._buf):
+            self._buf = self.rng.standard_normal(3 * _NOISE_BLOCK).tolist()
+            k = 0
+        b = self._buf
+        self._k = k + 3
+        s = self.noise
+        return s * b[k], s * b[k + 1], s * b[k + 2]
 
     def read(self, plant: Plant, t: float) -> tuple[float | None, float, np.ndarray | None]:
         """``(normal reading or None, age of the last reading [s], 3-D reading or None)`` at ``t``."""
         if self.pert.in_dropout(t):
             return None, t - self.last_time, None
         self.last_time = t
-        noise = self.noise * self.rng.standard_normal(3)
-        f3 = -plant.wrist_force_world() + noise
-        n = plant.pad_normal()
-        fn = plant.sensor_normal_force() + float(noise @ n)
+        ex, ey, ez = self._noise3()
+        wx, wy, wz = plant.wrist_force_xyz()
+        f3 = np.array([ex - wx, ey - wy, ez - wz])
+        nx, ny, nz = plant.pad_normal_xyz()
+        fn = plant.sensor_normal_force() + (ex * nx + ey * ny + ez * nz)
         return fn, 0.0, f3
 
 
