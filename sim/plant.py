@@ -319,6 +319,13 @@ class Plant:
         self.ground_geom = m.geom("ground").id
         self.sensor_adr = int(m.sensor_adr[m.sensor("wrist_force").id])
         self._wrist_site = m.site("wrist").id
+        # per-tick read-outs use these plain ints (no dict look-ups, no reshapes)
+        qa = self.qadr
+        self._servo_adr = [qa["yaw_servo"], qa["pitch_servo"], qa["ext"]]
+        self._base_adr = [qa["base_x"], qa["base_y"], qa["base_yaw"]]
+        self._base_body = self.body["base"]
+        self._ext_adr = qa["ext"]
+        self._wheel_of_geom = {int(g): i for i, g in enumerate(self.wheel_geoms)}
         self._ancestors = self._ancestor_chain(self.body["pitch_flex"])
         self._ext_mass = math.nan
         # panel geometry for the contact law (plain floats: this runs at every physics step)
@@ -350,6 +357,7 @@ class Plant:
         self._base_vel = [0.0, 0.0]  # (v, ω) the drive realises (acceleration-limited)
         lo, hi = self.robot.joint_lower, self.robot.joint_upper
         self.q_lo, self.q_hi = np.array(lo), np.array(hi)
+        self._q_lo_list, self._q_hi_list = self.q_lo.tolist(), self.q_hi.tolist()
         q0 = np.array([0.0, 0.0, lo[2]] if q0 is None else q0, dtype=float)
         self.q_ref = np.clip(q0, self.q_lo, self.q_hi)
         self.qdot_ref = np.zeros(3)
@@ -394,7 +402,7 @@ class Plant:
         here too (``mj_setConst`` is not needed). The passive springs' damping
         follows the boom's inertia about the pivot.
         """
-        ext = float(self.data.qpos[self.qadr["ext"]])
+        ext = float(self.data.qpos[self._ext_adr])
         if abs(ext - self._ext_mass) < 1e-4:
             return
         m, r = self.model, self.robot
@@ -477,19 +485,23 @@ class Plant:
         br[0] += dt * v * math.cos(psi)
         br[1] += dt * v * math.sin(psi)
         br[2] += dt * w
-        q, qd, lo, hi, eff = self.q_ref, self.qdot_ref, self.q_lo, self.q_hi, self._qdot_eff
+        # plain floats in, the arrays written back once (the same arithmetic as element-wise)
+        q, qd, eff = self.q_ref.tolist(), self.qdot_ref.tolist(), self._qdot_eff.tolist()
+        lo, hi = self._q_lo_list, self._q_hi_list
         acc = self._servo_acc
         for i in range(3):
             a = acc[i] * dt
-            e = float(eff[i])
-            e += max(-a, min(a, float(qd[i]) - e))
-            x = float(q[i]) + dt * e
+            e = eff[i]
+            e += max(-a, min(a, qd[i] - e))
+            x = q[i] + dt * e
             if x < lo[i]:
-                x, e = float(lo[i]), 0.0
+                x, e = lo[i], 0.0
             elif x > hi[i]:
-                x, e = float(hi[i]), 0.0
+                x, e = hi[i], 0.0
             q[i] = x
             eff[i] = e
+        self.q_ref[:] = q
+        self._qdot_eff[:] = eff
 
     def _apply_controls(self) -> None:
         c = self.data.ctrl
@@ -614,14 +626,13 @@ class Plant:
             self._contact_wrench()
             mujoco.mj_step(m, d)
             self.time += dt
-        if not np.all(np.isfinite(d.qpos)):
+        if not math.isfinite(float(d.qpos.sum())):  # a nan or inf anywhere makes the sum non-finite
             raise PlantError(f"the plant state became non-finite at t = {self.time:.3f} s")
 
     # -------------------------------------------------------------- readings
     def servo_q(self) -> np.ndarray:
         """Servo-side boom joints ``[yaw, pitch, ext]`` (what the encoders read)."""
-        q = self.data.qpos
-        return np.array([q[self.qadr["yaw_servo"]], q[self.qadr["pitch_servo"]], q[self.qadr["ext"]]])
+        return self.data.qpos[self._servo_adr]
 
     def deflection(self) -> np.ndarray:
         """Spring deflections ``(δ_yaw, δ_pitch)`` [rad]."""
@@ -630,13 +641,12 @@ class Plant:
 
     def base_pose(self) -> np.ndarray:
         """Planar base pose ``(x, y, yaw)`` from the drive joints [m, m, rad]."""
-        q = self.data.qpos
-        return np.array([q[self.qadr["base_x"]], q[self.qadr["base_y"]], q[self.qadr["base_yaw"]]])
+        return self.data.qpos[self._base_adr]
 
     def base_tilt(self) -> float:
         """Angle between the base ``z`` axis and the vertical [rad]."""
-        zz = self.data.xmat[self.body["base"]].reshape(3, 3)[2, 2]
-        return float(math.acos(min(1.0, max(-1.0, zz))))
+        zz = float(self.data.xmat[self._base_body, 8])
+        return math.acos(min(1.0, max(-1.0, zz)))
 
     def pad_position(self) -> np.ndarray:
         """True pad contact point (site frame) [m]."""
@@ -649,8 +659,29 @@ class Plant:
     def wrist_force_world(self) -> np.ndarray:
         """Force the tip exerts on the pad (MuJoCo ``force`` sensor), site frame [N]."""
         f = self.data.sensordata[self.sensor_adr : self.sensor_adr + 3]
-        rot = self.data.site_xmat[self.model.site("wrist").id].reshape(3, 3)
+        rot = self.data.site_xmat[self._wrist_site].reshape(3, 3)
         return rot @ f
+
+    def wrist_force_xyz(self) -> tuple[float, float, float]:
+        """:meth:`wrist_force_world` as three floats [N] (no array: read at every control tick)."""
+        a = self.sensor_adr
+        f = self.data.sensordata
+        fx, fy, fz = float(f[a]), float(f[a + 1]), float(f[a + 2])
+        r = self.data.site_xmat[self._wrist_site].tolist()
+        return (
+            r[0] * fx + r[1] * fy + r[2] * fz,
+            r[3] * fx + r[4] * fy + r[5] * fz,
+            r[6] * fx + r[7] * fy + r[8] * fz,
+        )
+
+    def pad_normal_xyz(self) -> tuple[float, float, float]:
+        """:meth:`pad_normal` as three floats."""
+        k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
+        if k >= 0:
+            pd = self._panel_data[k]
+            return pd[3], pd[4], pd[5]
+        r = self.data.xmat[self.body["pad"]]
+        return -float(r[0]), -float(r[3]), -float(r[6])
 
     def pad_normal(self) -> np.ndarray:
         """The pad's axis with the ideal self-aligning wrist: the normal of the face it is
@@ -681,13 +712,16 @@ class Plant:
         d, m = self.data, self.model
         out = np.zeros(4)
         f6 = np.zeros(6)
+        wheel_of = self._wheel_of_geom
+        ground = self.ground_geom
+        con = d.contact
+        g1, g2 = con.geom1, con.geom2
         for i in range(d.ncon):
-            c = d.contact[i]
-            g = c.geom1 if c.geom2 == self.ground_geom else c.geom2
-            hit = np.flatnonzero(self.wheel_geoms == g)
-            if hit.size:
+            g = int(g1[i]) if int(g2[i]) == ground else int(g2[i])
+            w = wheel_of.get(g)
+            if w is not None:
                 mujoco.mj_contactForce(m, d, i, f6)
-                out[hit[0]] += f6[0]
+                out[w] += f6[0]
         return out
 
     def com(self) -> np.ndarray:
