@@ -63,6 +63,9 @@ EXACT_PANELS = 30
 TILE_SMALL, TILE_LARGE, TILE_SMALL_ROWS = 20.0, 12.0, 3000
 #: how many times a stance that cannot be driven to is replaced before giving up
 MAX_DRIVE_RETRIES = 25
+#: at most this many faces get second-round (dense) stance candidates; beyond, the first round stands
+DENSE_MAX_PANELS = 40
+
 
 class NoPlanError(LunarsweepError):
     """No plan can be made for this scenario (the CLI exits with 1); the message says why."""
@@ -284,6 +287,24 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         say(f"stances: {len(fposes)}/{len(poses)} candidate poses are collision-free; "
             f"{len(lanes)} strokes on {n_panels} panels")
     table = build_reach_table(scenario, lanes, fposes, model, say if loud else None)
+    # second round: faces with a lane no first-round stance reaches whole get dense candidates
+    # (oblique approaches, more headings, finer distances)
+    whole = np.zeros(len(lanes), dtype=bool)
+    whole[table.whole_lane] = True
+    short = sorted({lanes[i].panel for i in np.nonzero(~whole)[0].tolist()})
+    if short and len(short) <= DENSE_MAX_PANELS:
+        extra, _ = generate_candidates(scenario, short, dense=True)
+        poses = np.vstack([poses, extra])
+        key = np.round(poses * 1e4).astype(np.int64)
+        _, first = np.unique(key, axis=0, return_index=True)
+        poses = poses[np.sort(first)]
+        free = checker.free(poses)
+        all_poses = poses
+        fposes = poses[free]
+        if loud:
+            say(f"stances: {len(short)} faces not reached whole, {len(fposes)} collision-free candidates "
+                "with dense ones")
+        table = build_reach_table(scenario, lanes, fposes, model, say if loud else None)
     banned: set[int] = set()
     drive_cache: dict[tuple, object] = {}
     drive_failures: dict[int, str] = {}

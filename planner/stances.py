@@ -34,6 +34,12 @@ RADIAL_STEPS = (0.0, 0.6, 1.4, 2.4, 3.5, 4.7, 6.0, 7.4)
 LATERAL_STEP = 3.0
 #: base heading offsets from "facing the face" [rad]
 YAW_OFFSETS = (0.0, math.radians(30.0), -math.radians(30.0))
+#: second-round (dense) candidates, for faces the first round leaves partly unreached: ground directions
+#: turned from the face's azimuth [rad], base heading offsets [rad], radial steps [m], lateral step [m]
+DENSE_DIRECTIONS = tuple(math.radians(d) for d in (0.0, 25.0, -25.0, 50.0, -50.0, 75.0, -75.0))
+DENSE_YAW_OFFSETS = tuple(math.radians(d) for d in (0.0, 45.0, -45.0, 90.0, -90.0))
+DENSE_RADIAL_STEPS = tuple(0.4 * k for k in range(21))
+DENSE_LATERAL_STEP = 1.5
 #: clearance between the rover's bounding circle and the face footprint [m]
 CLEARANCE = 0.05
 #: faces with a tilt below this are treated as horizontal [rad]
@@ -52,34 +58,46 @@ TILE_COST_EPS = 0.0
 LP_MAX_NNZ = 300_000
 
 
-def _directions(panel: Panel) -> list[float]:
+def _directions(panel: Panel, dense: bool = False) -> list[float]:
     """Ground headings [rad] from the face toward its candidate stances."""
     if panel.tilt < FLAT_TILT:
-        return [panel.azimuth + k * 0.5 * math.pi for k in range(4)]
+        n = 12 if dense else 4
+        return [panel.azimuth + k * 2.0 * math.pi / n for k in range(n)]
+    if dense:
+        return [panel.azimuth + d for d in DENSE_DIRECTIONS]
     return [panel.azimuth]
 
 
 def panel_candidates(panel: Panel, footprint: tuple[float, float], mount_x: float,
-                     reach: float) -> np.ndarray:
-    """Candidate base poses (K, 3) in front of one face [m, m, rad]."""
+                     reach: float, dense: bool = False) -> np.ndarray:
+    """Candidate base poses (K, 3) in front of one face [m, m, rad].
+
+    ``dense``: the second round for faces the first leaves partly unreached:
+    oblique approach directions (a face seen past a neighbour, a keep-out or the
+    bounds), more base headings (yaw limits) and finer radial and lateral steps
+    (the narrow band of distances a nearly flat face allows).
+    """
     centre = panel.center[:2]
     fp = panel.footprint
+    yaw_offsets = DENSE_YAW_OFFSETS if dense else YAW_OFFSETS
+    radial_steps = DENSE_RADIAL_STEPS if dense else RADIAL_STEPS
+    lateral_step = DENSE_LATERAL_STEP if dense else LATERAL_STEP
     out = []
-    for heading in _directions(panel):
+    for heading in _directions(panel, dense):
         g = np.array([math.cos(heading), math.sin(heading)])
         h = np.array([-g[1], g[0]])
         rel = fp - centre
         front = float((rel @ g).max())
         lat = rel @ h
         lo, hi = float(lat.min()), float(lat.max())
-        n_lat = max(1, math.ceil((hi - lo) / LATERAL_STEP - 1e-9) + 1)
+        n_lat = max(1, math.ceil((hi - lo) / lateral_step - 1e-9) + 1)
         laterals = [0.5 * (lo + hi)] if hi - lo < 1e-9 else np.linspace(lo, hi, n_lat)
         face_yaw = heading + math.pi
-        for dyaw in YAW_OFFSETS:
+        for dyaw in yaw_offsets:
             # extent of the turned footprint along g, so that the nearest stance just clears the face
             depth = 0.5 * (footprint[0] * abs(math.cos(dyaw)) + footprint[1] * abs(math.sin(dyaw)))
             r0 = front + depth + CLEARANCE
-            for step in RADIAL_STEPS:
+            for step in radial_steps:
                 r = r0 + step
                 if r - front - abs(mount_x) > reach:
                     continue
@@ -91,8 +109,11 @@ def panel_candidates(panel: Panel, footprint: tuple[float, float], mount_x: floa
     return poses
 
 
-def generate_candidates(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate base poses for every face, de-duplicated.
+def generate_candidates(scenario: Scenario, panels: list[int] | None = None,
+                        dense: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate base poses for every face (or the faces indexed by ``panels``), de-duplicated.
+
+    ``dense``: the second-round candidates of :func:`panel_candidates`.
 
     Returns:
         ``poses`` (M, 3) [m, m, rad] and ``owner`` (M,) the index of the
@@ -102,8 +123,9 @@ def generate_candidates(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     robot = scenario.robot
     reach = robot.extension_limits[1]
     chunks, owners = [], []
-    for k, panel in enumerate(scenario.panels):
-        p = panel_candidates(panel, robot.footprint, robot.mount[0], reach)
+    for k in range(len(scenario.panels)) if panels is None else panels:
+        panel = scenario.panels[k]
+        p = panel_candidates(panel, robot.footprint, robot.mount[0], reach, dense)
         chunks.append(p)
         owners.append(np.full(len(p), k, dtype=np.int64))
     poses = np.vstack(chunks) if chunks else np.zeros((0, 3))
@@ -449,7 +471,11 @@ def set_cover(a: sparse.spmatrix, exact: bool, with_bound: bool = True, position
         cols = np.flatnonzero(col_label == comp)
         sub = a[rows][:, cols]
         if exact or len(cols) <= EXACT_MAX_COLUMNS:
-            pick = _exact(_dedupe_rows(sub), None if preference is None else np.asarray(preference)[cols])
+            pref = None if preference is None else np.asarray(preference, dtype=float)[cols]
+            # dominated columns change neither the minimum count nor the best preference among minima
+            keep = _undominated_columns(sub, pref)
+            pick = _exact(_dedupe_rows(sub[:, keep]), None if pref is None else pref[keep])
+            pick = keep[pick]
             bound += len(pick)
         else:
             optimal = False

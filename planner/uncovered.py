@@ -46,6 +46,8 @@ from planner.reachtable import ReachTable, candidates_near
 AREA_EPS = 1e-6
 #: largest number of points evaluated per panel to find the reason
 MAX_POINTS = 400
+#: at most this many candidate stances examined per panel for the reason text
+MAX_REASON_CANDIDATES = 600
 
 
 def _bit_text(bit: int, scenario: Scenario) -> str:
@@ -167,6 +169,8 @@ def explain_uncovered(scenario: Scenario, lanes, table: ReachTable, pieces, all_
             pts = pts[np.linspace(0, len(pts) - 1, MAX_POINTS).round().astype(int)]
         where = _where(scenario, k, pts, area)
         cands = near[k]
+        if len(cands) > MAX_REASON_CANDIDATES:  # a diagnosis: an even, deterministic subset suffices
+            cands = cands[np.linspace(0, len(cands) - 1, MAX_REASON_CANDIDATES).round().astype(int)]
         reason = _reason(scenario, model, checker, all_poses, cands, usable, undrivable, free, pts,
                          panel.normal)
         out.append({"panel": panel.id, "area": float(round(area, 6)) + 0.0, "reason": f"{where}: {reason}"})

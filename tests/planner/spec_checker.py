@@ -1,0 +1,460 @@
+"""A plan checker written from ``spec/plan.md`` and ``spec/scenario.md`` only.
+
+It reads the raw scenario document (the YAML mapping, degrees and all) and the
+plan JSON; it imports nothing of the planner. Geometry (face frames, row
+expansion, ground footprints), RRP inverse kinematics, wrist alignment, the
+centre-of-pressure margin, coverage (shapely union, and a raster for the
+doubly covered area) are all recomputed here from the spec's formulas.
+
+Use :func:`check_plan` (raises ``AssertionError`` with a message on the first
+broken rule; returns per-panel coverage fractions).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+TOP_KEYS = {
+    "format",
+    "created_by",
+    "scenario",
+    "frame",
+    "robot",
+    "mission",
+    "stances",
+    "strokes",
+    "drives",
+    "uncovered",
+    "summary",
+}
+SUMMARY_KEYS = {
+    "panels",
+    "face_area",
+    "covered_area",
+    "coverage",
+    "overlap",
+    "stances",
+    "strokes",
+    "drive_length",
+    "drive_time",
+    "sweep_time",
+    "mission_time",
+    "min_stability_margin",
+    "planning_time",
+}
+#: scenario.md robot defaults (names and units of the file)
+ROBOT_DEFAULTS = {
+    "mass": 80.0,
+    "com": [0.0, 0.0, 0.4],
+    "wheelbase": 1.2,
+    "track": 1.0,
+    "footprint": [1.6, 1.2],
+    "turning_radius": 0.8,
+    "max_speed": 0.3,
+    "max_yaw_rate": 0.5,
+    "mount": [0.3, 0.0, 1.5],
+    "yaw_limits_deg": [-170.0, 170.0],
+    "pitch_limits_deg": [-30.0, 80.0],
+    "extension_limits": [0.3, 10.0],
+    "yaw_rate": 0.3,
+    "pitch_rate": 0.2,
+    "extension_rate": 0.15,
+    "linear_density": 0.25,
+    "tip_mass": 1.5,
+    "pitch_stiffness": 200.0,
+    "yaw_stiffness": 200.0,
+    "pad_width": 0.25,
+    "pad_stiffness": 800.0,
+    "wrist_alignment_deg": 60.0,
+    "stability_margin": 0.10,
+    "force_noise": 0.05,
+    "vision_noise": 0.005,
+    "vision_latency": 0.05,
+}
+MISSION_DEFAULTS = {
+    "force": 2.0,
+    "force_limit": 10.0,
+    "overlap": 0.10,
+    "sweep_speed": 0.05,
+    "stroke_axis": "slope",
+    "return_to_start": True,
+    "admittance_rate": 500.0,
+    "tangential_rate": 10.0,
+    "natural_frequency": 4.0,
+    "damping_ratio": 1.0,
+    "virtual_mass": 1.0,
+}
+SAMPLE = 0.05  # [m] spacing of the checked points along a stroke
+
+
+def wrap(a):
+    return (np.asarray(a, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+
+
+class Face:
+    """One panel of the scenario document, with the spec's face frame."""
+
+    def __init__(self, pid: str, center, width, height, azimuth_deg, tilt_deg, depth):
+        self.id = pid
+        self.c = np.asarray(center, dtype=float)
+        self.w, self.h, self.depth = float(width), float(height), float(depth)
+        a, t = math.radians(azimuth_deg), math.radians(tilt_deg)
+        self.n = np.array([math.cos(a) * math.sin(t), math.sin(a) * math.sin(t), math.cos(t)])
+        self.u = np.array([-math.sin(a), math.cos(a), 0.0])
+        self.v = np.array([-math.cos(a) * math.cos(t), -math.sin(a) * math.cos(t), math.sin(t)])
+        self.area = self.w * self.h
+        self.rect = shapely.box(-self.w / 2, -self.h / 2, self.w / 2, self.h / 2)
+
+    def ground(self):
+        corners = [
+            self.c + su * self.w / 2 * self.u + sv * self.h / 2 * self.v for su in (-1, 1) for sv in (-1, 1)
+        ]
+        pts = [p[:2] for p in corners]
+        nxy = self.n[:2]
+        if np.hypot(*nxy) > 1e-12:
+            back = -nxy / np.hypot(*nxy) * self.depth
+            pts += [p + back for p in pts]
+        return shapely.MultiPoint(pts).convex_hull
+
+    def uv(self, p):
+        d = np.asarray(p, dtype=float) - self.c
+        return d @ self.u, d @ self.v
+
+
+def faces_of(doc: dict) -> dict[str, Face]:
+    """Panels of a scenario document, rows expanded (ids ``{id}-{k:02d}``)."""
+    out = {}
+    for p in doc.get("panels", []) or []:
+        out[p["id"]] = Face(
+            p["id"],
+            p["center"],
+            p["width"],
+            p["height"],
+            p["azimuth_deg"],
+            p["tilt_deg"],
+            p.get("structure_depth", 0.3),
+        )
+    for r in doc.get("rows", []) or []:
+        d = math.radians(r["direction_deg"])
+        step = r["spacing"] * np.array([math.cos(d), math.sin(d), 0.0])
+        digits = max(2, len(str(r["count"])))
+        for k in range(r["count"]):
+            pid = f"{r['id']}-{k + 1:0{digits}d}"
+            out[pid] = Face(
+                pid,
+                np.asarray(r["origin"], dtype=float) + k * step,
+                r["width"],
+                r["height"],
+                r["azimuth_deg"],
+                r["tilt_deg"],
+                r.get("structure_depth", 0.3),
+            )
+    return out
+
+
+def resolved(doc: dict) -> tuple[dict, dict]:
+    robot = {**ROBOT_DEFAULTS, **(doc.get("robot") or {})}
+    mission = {**MISSION_DEFAULTS, **(doc.get("mission") or {})}
+    return robot, mission
+
+
+def ik(base, point, robot):
+    """[yaw, pitch, ext] of the RRP boom for pad points, relative to the base."""
+    x, y, yaw = base
+    mx, my, mz = robot["mount"]
+    c, s = math.cos(yaw), math.sin(yaw)
+    piv = np.array([x + c * mx - s * my, y + s * mx + c * my, mz])
+    r = np.asarray(point, dtype=float) - piv
+    h = np.hypot(r[..., 0], r[..., 1])
+    return np.stack(
+        [
+            wrap(np.arctan2(r[..., 1], r[..., 0]) - yaw),
+            np.arctan2(r[..., 2], h),
+            np.sqrt(h**2 + r[..., 2] ** 2),
+        ],
+        axis=-1,
+    )
+
+
+def boom_dir(base_yaw, q):
+    psi = base_yaw + q[..., 0]
+    cp = np.cos(q[..., 1])
+    return np.stack([cp * np.cos(psi), cp * np.sin(psi), np.sin(q[..., 1])], axis=-1)
+
+
+def cop_margin(base_yaw, q, n, force, robot, g):
+    """The spec's static centre-of-pressure margin (positive inside the support rectangle)."""
+    yaw, pitch, ext = q[..., 0], q[..., 1], q[..., 2]
+    d = np.stack([np.cos(pitch) * np.cos(yaw), np.cos(pitch) * np.sin(yaw), np.sin(pitch)], axis=-1)
+    mount = np.asarray(robot["mount"], dtype=float)
+    pad = mount + ext[..., None] * d
+    mid = mount + 0.5 * ext[..., None] * d
+    m_r, m_b, m_t = robot["mass"], robot["linear_density"] * ext, robot["tip_mass"]
+    com = np.asarray(robot["com"], dtype=float)
+    fw = force * np.asarray(n)
+    c, s = math.cos(base_yaw), math.sin(base_yaw)
+    f = np.array([c * fw[0] + s * fw[1], -s * fw[0] + c * fw[1], fw[2]])
+    m_all = m_r + m_b + m_t
+    sx = m_r * com[0] + m_b * mid[..., 0] + m_t * pad[..., 0]
+    sy = m_r * com[1] + m_b * mid[..., 1] + m_t * pad[..., 1]
+    den = g * m_all - f[2]
+    cx = (g * sx + pad[..., 2] * f[0] - pad[..., 0] * f[2]) / den
+    cy = (g * sy + pad[..., 2] * f[1] - pad[..., 1] * f[2]) / den
+    hx, hy = robot["wheelbase"] / 2, robot["track"] / 2
+    dx, dy = np.abs(cx) - hx, np.abs(cy) - hy
+    inside = (dx <= 0) & (dy <= 0)
+    return np.where(inside, -np.maximum(dx, dy), -np.hypot(np.maximum(dx, 0), np.maximum(dy, 0)))
+
+
+def rover_polygons(poses, footprint):
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    hl, hw = footprint[0] / 2, footprint[1] / 2
+    loc = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    x = poses[:, 0:1] + c[:, None] * loc[:, 0] - s[:, None] * loc[:, 1]
+    y = poses[:, 1:2] + s[:, None] * loc[:, 0] + c[:, None] * loc[:, 1]
+    return np.stack([x, y], axis=-1)
+
+
+def stroke_polygon(face: Face, stroke: dict):
+    """The pad rectangle of a stroke in face coordinates (u, v), clipped to the face."""
+    a = np.array(face.uv(stroke["start"]))
+    b = np.array(face.uv(stroke["end"]))
+    d = b - a
+    length = float(np.hypot(*d))
+    w = stroke["width"] / 2
+    if length < 1e-12:
+        return shapely.Polygon()
+    t = d / length
+    nrm = np.array([-t[1], t[0]]) * w
+    poly = shapely.Polygon([a + nrm, b + nrm, b - nrm, a - nrm])
+    return poly.intersection(face.rect)
+
+
+def twice_area(face: Face, polys, cell: float) -> float:
+    """Area covered by two or more of ``polys`` (face coordinates), rasterised at cell centres."""
+    if len(polys) < 2:
+        return 0.0
+    nu, nv = max(1, round(face.w / cell)), max(1, round(face.h / cell))
+    uc = (np.arange(nu) + 0.5) * face.w / nu - face.w / 2
+    vc = (np.arange(nv) + 0.5) * face.h / nv - face.h / 2
+    count = np.zeros((nu, nv), dtype=np.int16)
+    for poly in polys:
+        if poly.is_empty:
+            continue
+        x0, y0, x1, y1 = poly.bounds
+        iu = np.nonzero((uc >= x0) & (uc <= x1))[0]
+        iv = np.nonzero((vc >= y0) & (vc <= y1))[0]
+        if not len(iu) or not len(iv):
+            continue
+        gu, gv = np.meshgrid(uc[iu], vc[iv], indexing="ij")
+        inside = shapely.contains_xy(poly, gu, gv)
+        count[np.ix_(iu, iv)] += inside.astype(np.int16)
+    return float((count >= 2).mean()) * face.area
+
+
+def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[str, float]:
+    """Check a plan against its scenario document; returns per-panel coverage fractions."""
+    robot_s, mission_s = resolved(doc)
+    faces = faces_of(doc)
+    site = doc["site"]
+    g = float(site.get("gravity", 1.62))
+    # ---------------------------------------------------------------- structure and header blocks
+    assert set(plan) == TOP_KEYS, f"top-level keys {sorted(plan)}"
+    assert plan["format"] == "lunarsweep.plan/1"
+    assert set(plan["summary"]) == SUMMARY_KEYS, f"summary keys {sorted(plan['summary'])}"
+    assert plan["frame"] == {"name": "site", "units": "m", "angles": "rad", "up": "z"}
+    assert plan["scenario"]["name"] == doc["name"]
+    assert set(plan["robot"]) == set(ROBOT_DEFAULTS), f"robot keys {sorted(plan['robot'])}"
+    assert set(plan["mission"]) == set(MISSION_DEFAULTS), f"mission keys {sorted(plan['mission'])}"
+    for key, want in robot_s.items():
+        got = plan["robot"][key]
+        assert np.allclose(
+            np.asarray(got, dtype=float), np.asarray(want, dtype=float), rtol=1e-9, atol=1e-9
+        ), f"robot.{key}: {got} != {want}"
+    for key, want in mission_s.items():
+        got = plan["mission"][key]
+        if isinstance(want, (bool, str)):
+            assert got == want and type(got) is type(want), f"mission.{key}: {got!r} != {want!r}"
+        else:
+            assert abs(float(got) - float(want)) < 1e-9, f"mission.{key}: {got} != {want}"
+    robot, mission = robot_s, mission_s
+    ylo, yhi = np.radians(robot["yaw_limits_deg"])
+    plo, phi = np.radians(robot["pitch_limits_deg"])
+    elo, ehi = robot["extension_limits"]
+    align_max = math.radians(robot["wrist_alignment_deg"])
+    eps_ang = 1e-9
+    # ---------------------------------------------------------------- ids and cross references
+    stances = {s["id"]: s for s in plan["stances"]}
+    strokes = {k["id"]: k for k in plan["strokes"]}
+    assert len(stances) == len(plan["stances"]), "duplicate stance ids"
+    assert len(strokes) == len(plan["strokes"]), "duplicate stroke ids"
+    listed = [k for s in plan["stances"] for k in s["strokes"]]
+    assert len(listed) == len(set(listed)), "a stroke listed twice"
+    assert set(listed) == set(strokes), "stances[].strokes and strokes[] differ"
+    for k in plan["strokes"]:
+        assert k["panel"] in faces, f"{k['id']}: unknown panel {k['panel']!r}"
+        assert k["stance"] in stances and k["id"] in stances[k["stance"]]["strokes"], f"{k['id']}: stance ref"
+    for s in plan["stances"]:
+        assert s["strokes"], f"stance {s['id']} has no strokes"
+        assert set(s["pose"]) == {"x", "y", "yaw"}
+    # ---------------------------------------------------------------- strokes
+    for st in plan["stances"]:
+        base = (st["pose"]["x"], st["pose"]["y"], st["pose"]["yaw"])
+        worst = math.inf
+        for kid in st["strokes"]:
+            k = strokes[kid]
+            face = faces[k["panel"]]
+            assert abs(k["width"] - robot["pad_width"]) < 1e-12, f"{kid}: width {k['width']}"
+            assert (
+                abs(k["force"] - mission["force"]) < 1e-12
+                and abs(k["speed"] - mission["sweep_speed"]) < 1e-12
+            )
+            p0, p1 = np.asarray(k["start"], dtype=float), np.asarray(k["end"], dtype=float)
+            for p in (p0, p1):
+                assert abs((p - face.c) @ face.n) < 1e-5, f"{kid}: end off the face plane"
+                uu, vv = face.uv(p)
+                assert abs(uu) <= face.w / 2 + 1e-5 and abs(vv) <= face.h / 2 + 1e-5, (
+                    f"{kid}: end off the face"
+                )
+            length = float(np.linalg.norm(p1 - p0))
+            assert length > 0, f"{kid}: zero-length stroke"
+            n_pts = max(2, math.ceil(length / SAMPLE) + 1)
+            pts = p0 + np.linspace(0, 1, n_pts)[:, None] * (p1 - p0)
+            q = ik(base, pts, robot)
+            assert np.all((q[:, 0] >= ylo - eps_ang) & (q[:, 0] <= yhi + eps_ang)), (
+                f"{kid}: boom yaw {np.degrees(q[:, 0]).min():.3f}..{np.degrees(q[:, 0]).max():.3f} deg"
+            )
+            assert np.all((q[:, 1] >= plo - eps_ang) & (q[:, 1] <= phi + eps_ang)), (
+                f"{kid}: pitch outside limits"
+            )
+            assert np.all((q[:, 2] >= elo - 1e-9) & (q[:, 2] <= ehi + 1e-9)), (
+                f"{kid}: extension {q[:, 2].min():.4f}..{q[:, 2].max():.4f} outside limits"
+            )
+            d = boom_dir(base[2], q)
+            ang = np.arccos(np.clip(-(d @ face.n), -1, 1))
+            assert np.all(ang <= align_max + 1e-9), f"{kid}: wrist alignment {np.degrees(ang.max()):.3f} deg"
+            m = cop_margin(base[2], q, face.n, k["force"], robot, g)
+            assert np.all(m >= robot["stability_margin"] - 1e-9), f"{kid}: margin {m.min():.5f} m"
+            worst = min(worst, float(m.min()))
+            for key, p in (("q_start", p0), ("q_end", p1)):
+                qq = ik(base, p, robot)
+                got = np.asarray(k[key], dtype=float)
+                err = np.abs(got - qq)
+                err[0] = abs(wrap(got[0] - qq[0]))
+                assert np.all(err < 2e-6), f"{kid}: {key} {k[key]} != IK {qq}"
+                assert ylo - eps_ang <= got[0] <= yhi + eps_ang, f"{kid}: {key} yaw outside limits"
+        assert st["min_stability_margin"] >= robot["stability_margin"] - 1e-9
+        assert abs(st["min_stability_margin"] - worst) < 1e-3, (
+            f"{st['id']}: min_stability_margin {st['min_stability_margin']} != recomputed {worst}"
+        )
+    s = plan["summary"]
+    if plan["stances"]:
+        assert abs(s["min_stability_margin"] - min(x["min_stability_margin"] for x in plan["stances"])) < 1e-9
+    # ---------------------------------------------------------------- coverage, overlap, uncovered
+    polys = {pid: [] for pid in faces}
+    for k in plan["strokes"]:
+        polys[k["panel"]].append(stroke_polygon(faces[k["panel"]], k))
+    face_area = sum(f.area for f in faces.values())
+    cov_total = two_total = 0.0
+    per_face = {}
+    unc = {}
+    for u in plan["uncovered"]:
+        assert u["panel"] in faces and u["panel"] not in unc, (
+            f"uncovered: bad or repeated panel {u['panel']!r}"
+        )
+        unc[u["panel"]] = u
+    for pid, face in faces.items():
+        covered = shapely.union_all(polys[pid]).area if polys[pid] else 0.0
+        cell = max(0.002, math.sqrt(face.area / 3e6))
+        two = twice_area(face, polys[pid], cell)
+        per_face[pid] = covered / face.area
+        cov_total += covered
+        two_total += two
+        missing = face.area - covered
+        if pid in unc:
+            assert isinstance(unc[pid]["reason"], str) and unc[pid]["reason"].strip(), f"{pid}: empty reason"
+            assert abs(unc[pid]["area"] - missing) <= 2e-3 * face.area + 1e-4, (
+                f"{pid}: uncovered area {unc[pid]['area']} != {missing}"
+            )
+        else:
+            assert missing <= 2e-3 * face.area + 1e-6, (
+                f"{pid} misses {missing:.4f} m^2 and is not in 'uncovered'"
+            )
+    if not allow_uncovered:
+        assert not plan["uncovered"], plan["uncovered"]
+    assert abs(s["face_area"] - face_area) < 1e-6
+    assert abs(s["covered_area"] - cov_total) <= 2e-3 * face_area, (
+        f"covered_area {s['covered_area']} != {cov_total}"
+    )
+    assert abs(s["coverage"] - cov_total / face_area) <= 2e-3, (
+        f"coverage {s['coverage']} != {cov_total / face_area}"
+    )
+    assert abs(s["overlap"] - two_total / face_area) <= 2e-3, (
+        f"overlap {s['overlap']} != {two_total / face_area}"
+    )
+    assert s["panels"] == len(faces) and s["stances"] == len(stances) and s["strokes"] == len(strokes)
+    # ---------------------------------------------------------------- drives
+    seq = ["start"] + [st["id"] for st in plan["stances"]]
+    if mission["return_to_start"]:
+        seq.append("start")
+    legs = plan["drives"]
+    want = list(zip(seq[:-1], seq[1:], strict=True))
+    if len(seq) == 1:
+        want = []
+    assert [(d["from"], d["to"]) for d in legs] == want, f"drive chain {[(d['from'], d['to']) for d in legs]}"
+    st0 = site["start"]
+    pose_of = {sid: (x["pose"]["x"], x["pose"]["y"], x["pose"]["yaw"]) for sid, x in stances.items()}
+    pose_of["start"] = (st0["x"], st0["y"], math.radians(st0["yaw_deg"]))
+    obstacles = [shapely.Polygon(k["polygon"]) for k in site.get("keep_out", []) or []]
+    obstacles += [f.ground() for f in faces.values()]
+    tree = shapely.STRtree(obstacles)
+    (xmin, xmax), (ymin, ymax) = site["bounds"]["x"], site["bounds"]["y"]
+    total = 0.0
+    for d in legs:
+        path = np.asarray(d["path"], dtype=float)
+        name = f"drive {d['from']}->{d['to']}"
+        assert path.ndim == 2 and path.shape[1] == 3 and len(path) >= 1, f"{name}: path shape"
+        for end, ref_name in ((path[0], d["from"]), (path[-1], d["to"])):
+            ref = pose_of[ref_name]
+            assert abs(end[0] - ref[0]) < 1e-6 and abs(end[1] - ref[1]) < 1e-6, (
+                f"{name}: endpoint {end} != {ref}"
+            )
+            assert abs(wrap(end[2] - ref[2])) < 1e-6, f"{name}: endpoint heading {end[2]} != {ref[2]}"
+        step = np.diff(path, axis=0)
+        assert np.all(np.hypot(step[:, 0], step[:, 1]) <= 0.25 + 1e-9), f"{name}: entries > 0.25 m apart"
+        assert np.all(np.abs(wrap(step[:, 2])) <= 0.2 + 1e-9), f"{name}: entries > 0.2 rad apart"
+        corners = rover_polygons(path, robot["footprint"])
+        assert np.all((corners[..., 0] >= xmin - 1e-9) & (corners[..., 0] <= xmax + 1e-9)), (
+            f"{name}: leaves bounds"
+        )
+        assert np.all((corners[..., 1] >= ymin - 1e-9) & (corners[..., 1] <= ymax + 1e-9)), (
+            f"{name}: leaves bounds"
+        )
+        hits = tree.query(shapely.polygons(corners), predicate="intersects")
+        assert hits.shape[1] == 0, f"{name}: collides at entry {hits[0][:1]} with obstacle {hits[1][:1]}"
+        length = float(np.hypot(step[:, 0], step[:, 1]).sum())
+        assert abs(d["length"] - length) <= 1e-4 + 1e-4 * length, f"{name}: length {d['length']} != {length}"
+        total += d["length"]
+    if plan["stances"]:
+        sp = np.array([pose_of[x] for x in stances])
+        assert (
+            tree.query(
+                shapely.polygons(rover_polygons(sp, robot["footprint"])), predicate="intersects"
+            ).shape[1]
+            == 0
+        ), "a stance footprint collides"
+        c = rover_polygons(sp, robot["footprint"])
+        assert np.all((c[..., 0] >= xmin - 1e-9) & (c[..., 0] <= xmax + 1e-9)), "a stance leaves the bounds"
+        assert np.all((c[..., 1] >= ymin - 1e-9) & (c[..., 1] <= ymax + 1e-9)), "a stance leaves the bounds"
+    assert abs(s["drive_length"] - total) < 1e-3
+    assert abs(s["drive_time"] - s["drive_length"] / robot["max_speed"]) < 1e-2
+    sweep_min = sum(np.linalg.norm(np.subtract(k["end"], k["start"])) / k["speed"] for k in plan["strokes"])
+    assert s["sweep_time"] >= sweep_min - 1e-2
+    assert s["mission_time"] >= s["drive_time"] + s["sweep_time"] - 1e-2
+    for key in SUMMARY_KEYS:
+        assert isinstance(s[key], (int, float)) and math.isfinite(s[key]), f"summary.{key} = {s[key]!r}"
+    return per_face
