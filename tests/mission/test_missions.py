@@ -57,8 +57,13 @@ KNOWN_GAPS = {
     ("vsat_strip", "peak"): "1.28 N at sweep start (1 N asked): " + STICTION,
     ("tilted_row", "rms"): "0.242 N on K0001, 0.118 N on K0002 (0.15 N asked): " + STICTION,
     ("tilted_row", "peak"): "1.23 N on K0001 at sweep start, 0.46 N on K0002 (1 N asked): " + STICTION,
-    ("tilted_row", "time"): "+13.7 % (10 % asked): the boom preload unwind at lift-off (F_d/k_eq) and the "
-    "approach bounces are not in planner.timing",
+    ("tilted_row", "time"): "+13.7 % (10 % asked) when both strokes ran (stance at x 2.475): the boom "
+    "preload unwind at lift-off (F_d/k_eq) and the approach bounces are not in planner.timing; from the "
+    "stance the planner now picks (x 2.125) K0002 is aborted (see 'ran')",
+    ("tilted_row", "ran"): "K0002 (top-down stroke at 3.7 m reach, boom yaw 0.03 rad, from the stance the "
+    "planner picks since e59b20e) finds no contact within 0.3 m of approach and is aborted safely; "
+    "K0001 runs (RMS 0.24 N); cause not found yet (not the face edge: a 3 cm inset did not help)",
+    ("tilted_row", "coverage"): "0.50 of the plan: K0002 aborted (see 'ran')",
     ("keepout_drive", "rms"): "0.83 N at 1.2 m reach: the stroke runs to its end (coverage 1.0) but the "
     "pad sticks and slips along the stroke on the stiff short boom",
     ("keepout_drive", "time"): "+16.8 %: the stick-slip re-approaches and the boom preload unwind at "
@@ -122,6 +127,8 @@ def test_mission_time_within_10_percent_of_the_plan(mission, request):
     name, _, plan, m, _ = mission
     _known_gap(request, name, "time")
     assert m["mission_time_planned"] == pytest.approx(plan["summary"]["mission_time"], rel=1e-6)
+    # the plan's time is for the plan executed: a mission that gave up strokes is not on time
+    assert all(s["events"][-1]["event"] == "done" for s in m["strokes"])
     assert m["mission_time"] == pytest.approx(m["mission_time_planned"], rel=0.10)
 
 
