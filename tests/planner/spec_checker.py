@@ -3,8 +3,8 @@
 It reads the raw scenario document (the YAML mapping, degrees and all) and the
 plan JSON; it imports nothing of the planner. Geometry (face frames, row
 expansion, ground footprints), RRP inverse kinematics, wrist alignment, the
-centre-of-pressure margin, coverage (shapely union, and a raster for the
-doubly covered area) are all recomputed here from the spec's formulas.
+centre-of-pressure margin, coverage (shapely union) and the doubly covered area
+(union of pairwise overlaps, exact) are all recomputed here from the spec's formulas.
 
 Use :func:`check_plan` (raises ``AssertionError`` with a message on the first
 broken rule; returns per-panel coverage fractions).
@@ -234,26 +234,16 @@ def stroke_polygon(face: Face, stroke: dict):
     return poly.intersection(face.rect)
 
 
-def twice_area(face: Face, polys, cell: float) -> float:
-    """Area covered by two or more of ``polys`` (face coordinates), rasterised at cell centres."""
+def twice_area(face: Face, polys) -> float:
+    """Exact area covered by two or more of ``polys`` (face coordinates): the union of pairwise overlaps."""
+    polys = [p for p in polys if not p.is_empty]
     if len(polys) < 2:
         return 0.0
-    nu, nv = max(1, round(face.w / cell)), max(1, round(face.h / cell))
-    uc = (np.arange(nu) + 0.5) * face.w / nu - face.w / 2
-    vc = (np.arange(nv) + 0.5) * face.h / nv - face.h / 2
-    count = np.zeros((nu, nv), dtype=np.int16)
-    for poly in polys:
-        if poly.is_empty:
-            continue
-        x0, y0, x1, y1 = poly.bounds
-        iu = np.nonzero((uc >= x0) & (uc <= x1))[0]
-        iv = np.nonzero((vc >= y0) & (vc <= y1))[0]
-        if not len(iu) or not len(iv):
-            continue
-        gu, gv = np.meshgrid(uc[iu], vc[iv], indexing="ij")
-        inside = shapely.contains_xy(poly, gu, gv)
-        count[np.ix_(iu, iv)] += inside.astype(np.int16)
-    return float((count >= 2).mean()) * face.area
+    tree = shapely.STRtree(polys)
+    a, b = tree.query(polys, predicate="intersects")
+    keep = a < b
+    pieces = [polys[i].intersection(polys[k]) for i, k in zip(a[keep], b[keep], strict=True)]
+    return float(shapely.union_all(pieces).area) if pieces else 0.0
 
 
 def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[str, float]:
@@ -369,8 +359,7 @@ def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[s
         unc[u["panel"]] = u
     for pid, face in faces.items():
         covered = shapely.union_all(polys[pid]).area if polys[pid] else 0.0
-        cell = max(0.002, math.sqrt(face.area / 3e6))
-        two = twice_area(face, polys[pid], cell)
+        two = twice_area(face, polys[pid])
         per_face[pid] = covered / face.area
         cov_total += covered
         two_total += two

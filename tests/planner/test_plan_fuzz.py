@@ -25,7 +25,7 @@ from planner.plan import NoPlanError, dumps_plan, plan_scenario
 from planner.scenario import load_scenario
 
 #: seeds whose documents the loader accepts and that plan (checked when the list was made)
-SEEDS = [0, 2, 5, 6, 7, 8, 10, 13, 14, 17, 19, 20, 22, 23, 26, 27]
+SEEDS = [0, 2, 5, 6, 7, 8, 10, 13, 14, 17, 19, 20, 22, 23, 26, 27, 115]
 
 
 def _load(seed, tmp_path):
