@@ -19,8 +19,9 @@ if __name__ == "__main__":
     worst = 0.0
     for name in tm.SCENARIOS:
         sc, plan, m, _ = tm._run(name)
-        rms = [s["rms_force_error"] for s in m["strokes"]]
-        worst = max([worst, *rms])
+        # an aborted stroke has no sweep, hence no force error (None): printed as nan
+        rms = [float("nan") if s["rms_force_error"] is None else s["rms_force_error"] for s in m["strokes"]]
+        worst = max([worst, *(v for v in rms if v == v)])
         print(
             f"{name:14s} reach_m={[round(s['q_start'][2], 2) for s in plan['strokes']]} "
             f"rms_N={[round(v, 3) for v in rms]} "
