@@ -62,7 +62,10 @@ KNOWN_GAPS = {
     "stance the planner now picks (x 2.125) K0002 is aborted (see 'ran')",
     ("tilted_row", "ran"): "K0002 (top-down stroke at 3.7 m reach, boom yaw 0.03 rad, from the stance the "
     "planner picks since e59b20e) finds no contact within 0.3 m of approach and is aborted safely; "
-    "K0001 runs (RMS 0.24 N); cause not found yet (not the face edge: a 3 cm inset did not help)",
+    "K0001 runs (RMS 0.24 N); cause: the boom move between the strokes (yaw -0.12 -> +0.21 rad) leaves the "
+    "lightly damped yaw bending mode (k 200 N m/rad at 3.6 m, period ~2 s, zeta 0.05) swinging the pad "
+    "+-0.5 m across a 0.25 m face, and the approach starts before it has settled, so the pad passes "
+    "the face plane beside the face",
     ("tilted_row", "coverage"): "0.50 of the plan: K0002 aborted (see 'ran')",
     ("keepout_drive", "rms"): "0.83 N at 1.2 m reach: the stroke runs to its end (coverage 1.0) but the "
     "pad sticks and slips along the stroke on the stiff short boom",
