@@ -30,21 +30,8 @@ from planner.scenario import load_scenario  # noqa: E402
 from sim.campaign import run_campaign  # noqa: E402
 from sim.campaign_spec import parse_campaign  # noqa: E402
 
-CAMPAIGN = """\
-format: lunarsweep.campaign/1
-seed: 11
-runs: 8
-parameters:
-  pitch_stiffness_scale: {dist: uniform, low: 0.5, high: 1.5}
-  yaw_stiffness_scale: {dist: uniform, low: 0.5, high: 1.5}
-  pad_friction_static: {dist: uniform, low: 0.4, high: 0.8}
-  dust_friction_scale: {dist: uniform, low: 0.8, high: 1.5}
-  force_noise_scale: {dist: loguniform, low: 0.5, high: 2.0}
-  vision_latency: {dist: uniform, low: 0.03, high: 0.15}
-  gravity: {dist: normal, mean: 1.62, std: 0.01, low: 1.59, high: 1.65}
-faults:
-  force_dropout: {probability: 0.5, duration: 0.1, window: contact}
-"""
+#: the campaign tests' small campaign (max_strokes is set from the command line)
+CAMPAIGN = (ROOT / "tests" / "sim" / "scenarios" / "campaign_small.yaml").read_text()
 
 
 def main() -> None:
