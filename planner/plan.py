@@ -47,7 +47,7 @@ from planner.reachtable import ReachTable, build_reach_table
 from planner.stances import cover_lower_bound, generate_candidates, set_cover
 from planner.timing import stance_times
 from planner.uncovered import explain_uncovered
-from wbc.kinematics import inverse
+from wbc.kinematics import inverse, wrap_angle
 
 FORMAT = "lunarsweep.plan/1"
 #: decimals of every number in the plan file
@@ -595,7 +595,7 @@ def _densify(p: np.ndarray, checker: FootprintChecker, max_step: float = 0.25, m
     if len(p) < 2:
         return p
     d = np.diff(p, axis=0)
-    d[:, 2] = (d[:, 2] + math.pi) % (2.0 * math.pi) - math.pi  # wrapped: a 2*pi relabel is no turn
+    d[:, 2] = wrap_angle(d[:, 2])  # wrapped: a 2*pi relabel is no turn
     gap = np.maximum(np.hypot(d[:, 0], d[:, 1]) / (max_step - 1e-6), np.abs(d[:, 2]) / (max_turn - 1e-6))
     if np.all(gap <= 1.0):
         return p

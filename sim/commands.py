@@ -25,7 +25,7 @@ def _demo_scenario() -> Path:
         from importlib.resources import files
 
         return Path(str(files("lunarsweep_scenarios") / "benchtop.yaml"))
-    except (ImportError, ModuleNotFoundError, TypeError):
+    except (ImportError, TypeError):
         return here
 
 
