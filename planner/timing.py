@@ -82,16 +82,18 @@ def boom_move_time(q_from: Sequence[float], q_to: Sequence[float], robot: RobotP
     """Time [s] of a coordinated joint move ``q_from → q_to``.
 
     Cruise at the joint rate limits (slowest joint), speed ramps of :func:`move_ramp_time` at
-    the start and target extensions (a trapezoid: each ramp adds half its duration), plus
-    :data:`MOVE_OVERHEAD`. A move of zero length takes :data:`MOVE_OVERHEAD`.
+    the start and target extensions (a trapezoid: each ramp adds half its duration; a move too
+    short for a plateau lasts the two ramps, at a lower peak speed), plus :data:`MOVE_OVERHEAD`.
+    A move of zero length takes :data:`MOVE_OVERHEAD`.
     """
     q0 = np.asarray(q_from, dtype=float)
     q1 = np.asarray(q_to, dtype=float)
     cruise = float(np.max(np.abs(q1 - q0) / np.asarray(robot.joint_rates, dtype=float)))
     if cruise <= 0:
         return MOVE_OVERHEAD
-    ramps = 0.5 * (move_ramp_time(robot, q0[2]) + move_ramp_time(robot, q1[2]))
-    return cruise + ramps + MOVE_OVERHEAD
+    ta, td = move_ramp_time(robot, q0[2]), move_ramp_time(robot, q1[2])
+    # a move shorter than its two half ramps has no plateau: it lasts ta + td
+    return max(cruise + 0.5 * (ta + td), ta + td) + MOVE_OVERHEAD
 
 
 def stow_time(q_from: Sequence[float], robot: RobotParams) -> float:

@@ -153,9 +153,13 @@ class JointMove:
         if cruise <= 0:
             ta = td = 0.0
         self.ta, self.td = ta, td
-        # area under the speed profile: v_peak (T - (ta + td) / 2) = dq, so T = cruise + (ta + td) / 2
-        self.duration = cruise + 0.5 * (ta + td) if cruise > 0 else 0.0
-        span = self.duration - 0.5 * (ta + td)
+        # speed profile: ramp up over ta, plateau of c, ramp down over td; its area
+        # v_peak (c + (ta + td) / 2) = dq. At the rate limits the plateau is c = cruise - (ta + td) / 2;
+        # a move shorter than its two half ramps has no plateau and a lower peak speed (the ramps
+        # keep their durations: each of them is what leaves the bending mode at rest)
+        plateau = max(cruise - 0.5 * (ta + td), 0.0)
+        self.duration = ta + plateau + td if cruise > 0 else 0.0
+        span = plateau + 0.5 * (ta + td)
         self.v_peak = self.dq / span if cruise > 0 else np.zeros(3)
 
     def rate(self, t: float) -> np.ndarray:
