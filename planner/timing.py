@@ -6,6 +6,9 @@ come within 10 % of :func:`plan_times`).
 
 Per stroke (part of ``sweep_time``):
 
+- align: one look of :func:`align_time` (one bending period at the stroke's start extension)
+  with the vision sensor before the approach (the runner's in-air alignment; corrections it
+  makes when the sag model is off are not planned);
 - approach: the pad starts :data:`APPROACH_STANDOFF` off the face and
   closes in along the face normal at :data:`APPROACH_SPEED` until contact;
 - settle: :data:`SETTLE_TIME` dwell while the force settles on ``F_d``;
@@ -78,6 +81,12 @@ def move_ramp_time(robot: RobotParams, ext: float) -> float:
     return min(max(boom_period(robot, float(ext)), lo), hi)
 
 
+def align_time(robot: RobotParams, ext: float) -> float:
+    """Duration [s] of one in-air look before an approach at extension ``ext`` [m]: one bending
+    period (the mean over a period cancels the boom's swing), clipped to :data:`MOVE_RAMP_LIMITS`."""
+    return move_ramp_time(robot, ext)
+
+
 def boom_move_time(q_from: Sequence[float], q_to: Sequence[float], robot: RobotParams) -> float:
     """Time [s] of a coordinated joint move ``q_from → q_to``.
 
@@ -122,7 +131,7 @@ def stance_times(strokes: list[tuple[float, float, Sequence[float], Sequence[flo
         return 0.0, 0.0
     sweep = 0.0
     for i, (length, speed, q0, _q1) in enumerate(strokes):
-        sweep += stroke_time(length, speed)
+        sweep += stroke_time(length, speed) + align_time(robot, float(q0[2]))
         if i > 0:
             sweep += boom_move_time(strokes[i - 1][3], q0, robot)
     stow = stow_q(robot)

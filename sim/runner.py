@@ -7,6 +7,10 @@ of its strokes:
 1. **move** (``deploy`` for the first stroke of a stance): coordinated joint
    move to the stroke start held :data:`planner.timing.APPROACH_STANDOFF` off
    the face, aimed with the nominal sag model so the *sagging* boom lands there;
+   then **align** in the air: look at the pad with the vision sensor for one bending period
+   (the mean over a period cancels the boom's swing), correct the servos by the measured error
+   through the sag model's Jacobian with a ramped move, and look again (:meth:`MissionRunner._align`);
+   this absorbs the sag model's and the odometry's errors before the pad goes near the face;
 2. **approach** along the inward normal at ``APPROACH_SPEED`` until the
    measured force exceeds the contact threshold;
 3. **settle**: force admittance (:class:`control.admittance.NormalAdmittance`,
@@ -70,6 +74,7 @@ PHASES = (
     "stow",
     "hold",
     "retract",
+    "align",
 )
 PH = {name: i for i, name in enumerate(PHASES)}
 #: control.phases.Phase code -> our phase name
@@ -85,6 +90,15 @@ HOLD_GAIN = 1.0
 #: extra approach distance beyond the standoff before giving up [m]
 APPROACH_EXTRA = 0.25
 MAX_RETRIES = 3
+#: in-air alignment before each approach (vision, see :meth:`MissionRunner._align`): the pad's mean
+#: position over one bending period must be this close to the standoff point along the face normal ...
+ALIGN_NORMAL_TOL = 0.02  # [m]
+#: ... and in the face plane ...
+ALIGN_PLANE_TOL = 0.03  # [m]
+#: ... and its swing about that mean (largest deviation in the window) at most this [m]
+ALIGN_SWING_TOL = 0.03
+#: at most this many looks (one bending period each) and corrective moves per stroke
+ALIGN_MAX_LOOKS = 5
 
 
 class SimulationError(LunarsweepError):
@@ -153,6 +167,9 @@ class MissionRunner:
         self.panel_index = {p.id: k for k, p in enumerate(scenario.panels)}
         self._last_mark: tuple[int, np.ndarray] | None = None
         self._tangent_uv = np.array([0.0, 1.0])
+        #: servo offset [yaw, pitch, ext] the in-air alignment found at this stance (sag model and
+        #: odometry errors), applied to the next stroke's aim; reset at every stance
+        self._aim_bias = np.zeros(3)
         self.log: dict[str, list] = {
             k: []
             for k in (
@@ -343,10 +360,98 @@ class MissionRunner:
         q_rigid = inverse(base, point, self.robot)
         q_rigid = np.clip(q_rigid, self.robot.joint_lower, self.robot.joint_upper)
         return np.clip(
-            self.sag.servo_for(float(base[2]), q_rigid, force_world),
+            self.sag.servo_for(float(base[2]), q_rigid, force_world) + self._aim_bias,
             self.robot.joint_lower,
             self.robot.joint_upper,
         )
+
+    def _look(self, window: float) -> tuple[np.ndarray, float] | str:
+        """Hold the boom still and average the vision estimates over ``window`` [s] of capture time.
+
+        Returns:
+            ``(mean pad position (3,) [m], swing [m])`` with the swing the largest deviation from
+            the mean; ``"collision"`` when the force sensor felt one meanwhile; ``"blind"`` when
+            fewer than two vision frames came.
+        """
+        thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
+        frames: list[np.ndarray] = []
+        t_first = None
+        hold = np.zeros(3)
+        t_end = self.t + window + 2.0 * self.robot.vision_latency + 1.0  # no frames at all: give up
+        while self.t < t_end:
+            r = self._step("align", 0.0, 0.0, hold)
+            if r.force is not None and r.force > thr:
+                self._event("collision", f"force {r.force:.2f} N while aligning")
+                return "collision"
+            if r.tip_fresh and r.tip is not None:
+                t_first = r.tip_time if t_first is None else t_first
+                frames.append(r.tip)
+                if r.tip_time - t_first >= window:
+                    break
+        if len(frames) < 2:
+            return "blind"
+        pts = np.asarray(frames)
+        mean = pts.mean(axis=0)
+        return mean, float(np.max(np.linalg.norm(pts - mean, axis=1)))
+
+    def _align(self, target: np.ndarray, q_servo: np.ndarray, frame) -> bool:
+        """In-air alignment on vision before the approach: look, correct, look again.
+
+        Each look averages the vision estimates over one bending period of the boom (the average
+        over a period cancels that mode's swing, and the noise by the number of frames). When the
+        swing is within :data:`ALIGN_SWING_TOL` and the mean is within :data:`ALIGN_NORMAL_TOL`
+        of ``target`` along the face normal and :data:`ALIGN_PLANE_TOL` in the face plane, the
+        approach may start. When the mean is off (swinging or not: the mean over a period is
+        still the rest position), the servos move by ``J_eff⁻¹ e`` (the sag model's effective
+        Jacobian, ``e`` the error) with ramps of one bending period (no new swing); when only the
+        swing is too large, the runner waits; then it looks again, at most
+        :data:`ALIGN_MAX_LOOKS` times. The total correction
+        is kept for the next strokes of the stance (``_aim_bias``): it is the sag model's and the
+        odometry's error there. Not aligned after the last look: the approach starts anyway (it
+        has its own travel limit) and an event says so.
+
+        Returns:
+            False when a collision stopped the alignment (the stroke is abandoned).
+        """
+        window = timing.align_time(self.robot, float(q_servo[2]))
+        q_cmd = np.asarray(q_servo, dtype=float).copy()
+        lo, hi = np.asarray(self.robot.joint_lower), np.asarray(self.robot.joint_upper)
+        n = frame.n
+        for look in range(ALIGN_MAX_LOOKS):
+            seen = self._look(window)
+            if seen == "collision":
+                return False
+            if seen == "blind":
+                self._event("align", "no vision frames: approaching on the sag model alone")
+                return True
+            mean, swing = seen
+            err = target - mean
+            e_n = float(err @ n)
+            e_p = float(np.linalg.norm(err - e_n * n))
+            on_target = abs(e_n) <= ALIGN_NORMAL_TOL and e_p <= ALIGN_PLANE_TOL
+            if swing > ALIGN_SWING_TOL and (on_target or look == ALIGN_MAX_LOOKS - 1):
+                self._event("align", f"look {look + 1}: swing {swing:.3f} m, waiting")
+                continue
+            if on_target:
+                if look > 0:
+                    self._event("align", f"aligned after {look} correction(s): normal {e_n:+.3f} m, "
+                                f"in plane {e_p:.3f} m, swing {swing:.3f} m")
+                return True
+            if look == ALIGN_MAX_LOOKS - 1:
+                break
+            base_yaw = float(self.readings.base[2])
+            jac, _ = self.sag.effective_jacobian(base_yaw, self.readings.q, np.zeros(3))
+            dq = inverse_jacobian(jac) @ err
+            q_new = np.clip(q_cmd + dq, lo, hi)
+            self._event("align", f"look {look + 1}: pad off by {e_n:+.3f} m along the normal, "
+                        f"{e_p:.3f} m in plane; servos {np.round(q_new - q_cmd, 4).tolist()}")
+            self._aim_bias += q_new - q_cmd
+            q_cmd = q_new
+            if not self._joint_move("align", q_cmd):
+                return False
+        self._event("align", f"not aligned after {ALIGN_MAX_LOOKS} looks (normal {e_n:+.3f} m, in plane "
+                    f"{e_p:.3f} m, swing {swing:.3f} m): approaching anyway")
+        return True
 
     # ------------------------------------------------------------------- stroke
     def _stroke(self, entry: dict, first: bool) -> None:
@@ -369,10 +474,11 @@ class MissionRunner:
         self._tangent_uv = np.array([frame.t @ panel.u, frame.t @ panel.v])
         self._last_mark = None
         n = frame.n
-        q_pre = self._aim(stroke.start + timing.APPROACH_STANDOFF * n)
+        standoff = stroke.start + timing.APPROACH_STANDOFF * n
+        q_pre = self._aim(standoff)
         phase = "deploy" if first else "move"
         self._event(phase, f"to {np.round(q_pre, 4).tolist()}")
-        if not self._joint_move(phase, q_pre):
+        if not self._joint_move(phase, q_pre) or not self._align(standoff, q_pre, frame):
             self._event("abandon", "the boom met an obstacle on its way to the stroke")
             self.executed_strokes.append(entry)
             return
@@ -533,6 +639,7 @@ class MissionRunner:
                 if leg is not None:
                     self._drive(leg)
                     self.executed_drives.append(leg)
+                self._aim_bias = np.zeros(3)
                 ids = [s for s in stance.get("strokes", []) if s in self.strokes]
                 ids = ids[: max(0, int(min(budget - done_strokes, len(ids))))]
                 todo = []

@@ -54,13 +54,11 @@ STICTION = (
 #: figures measured on the current plans (stances at 8.0 m, 3.2-3.7 m and 1.2 m reach) with
 #: ``python benchmarks/mission_figures.py`` (the same runs of :func:`_run`: WBC every 5th tick, seed 0)
 KNOWN_GAPS = {
-    ("vsat_strip", "peak"): "1.28 N at sweep start (1 N asked): " + STICTION,
-    ("tilted_row", "rms"): "0.242 N on K0001, 0.142 N on K0002 (0.15 N asked): " + STICTION,
-    ("tilted_row", "peak"): "1.19 N on K0001 at sweep start, 0.66 N on K0002 (1 N asked): " + STICTION,
-    ("keepout_drive", "rms"): "0.83 N at 1.2 m reach: the stroke runs to its end (coverage 1.0) but the "
+    ("vsat_strip", "peak"): "1.23 N at sweep start (1 N asked): " + STICTION,
+    ("tilted_row", "rms"): "0.225 N on K0001, 0.141 N on K0002 (0.15 N asked): " + STICTION,
+    ("tilted_row", "peak"): "1.11 N on K0001 at sweep start, 0.69 N on K0002 (1 N asked): " + STICTION,
+    ("keepout_drive", "rms"): "0.32 N at 1.2 m reach: the stroke runs to its end (coverage 1.0) but the "
     "pad sticks and slips along the stroke on the stiff short boom",
-    ("keepout_drive", "time"): "+16.8 %: the stick-slip re-approaches and the boom preload unwind at "
-    "lift-off (F_d/k_eq, not in planner.timing: its stroke rows carry no face normal)",
 }
 
 
@@ -150,7 +148,7 @@ def test_the_drive_keeps_out_of_the_keep_out(tmp_path_factory):
     assert all(float(e["detail"].split("error ")[1].split(" m")[0]) < 0.1 for e in arrivals)
 
 
-# ------------------------------------------------------------------ robustness (tilted row)
+# ------------------------------------------------------------------ robustness (every mission)
 ROBUST = {
     "stiffness_x1.5": PlantPerturbation(pitch_stiffness_scale=1.5, yaw_stiffness_scale=1.5),
     "stiffness_x0.5": PlantPerturbation(pitch_stiffness_scale=0.5, yaw_stiffness_scale=0.5),
@@ -160,26 +158,25 @@ ROBUST = {
 }
 
 
-ROBUST_GAPS = {
-    "stiffness_x0.5": "both strokes aborted: the boom sags twice as much as the controller's sag model "
-    "and the pad passes the face plane beside the face (vision: 0.14-0.38 m behind it), so approaching "
-    "never makes contact; no tip-over, no contact",
-}
+#: robustness cases the current stack does not finish: (mission, case) -> figures
+ROBUST_GAPS: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.parametrize("case", list(ROBUST))
-def test_robust_to_wrong_stiffness_and_force_dropouts(case, request):
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_robust_to_wrong_stiffness_and_force_dropouts(name, case, request):
     """The controller assumes the nominal stiffnesses; the plant's are off by +-50 %, or the force
     sensor drops out for 100 ms every 3.7 s while the pad works. The mission still finishes, upright,
     never above the force limit."""
-    sc, plan, m, _ = _run("tilted_row", ROBUST[case])
-    # the safety half of the requirement holds in every case ...
+    sc, plan, m, _ = _run(name, ROBUST[case])
+    # the safety half of the requirement ...
     assert not m["tipped"] and m["min_wheel_load"] > 0.0
     assert m["max_force"] < sc.mission.force_limit
-    # ... "still finish" does not for the stiffness errors
-    if case in ROBUST_GAPS:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=ROBUST_GAPS[case]))
+    # ... and "still finish"
+    if (name, case) in ROBUST_GAPS:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=ROBUST_GAPS[(name, case)]))
     assert m["strokes_run"] == len(plan["strokes"])
     assert all(s["events"][-1]["event"] == "done" for s in m["strokes"])
+    assert m["coverage_achieved"] >= 0.99 * m["coverage_planned"]
     if case.startswith("force"):
         assert any(e["event"] == "hold" for e in m["events"])  # the dropouts did hit contact phases
