@@ -1,10 +1,13 @@
-"""A plan checker written from ``spec/plan.md`` and ``spec/scenario.md`` only.
+"""The one plan checker of the tests, written from ``spec/plan.md`` and ``spec/scenario.md`` only.
 
 It reads the raw scenario document (the YAML mapping, degrees and all) and the
 plan JSON; it imports nothing of the planner. Geometry (face frames, row
 expansion, ground footprints), RRP inverse kinematics, wrist alignment, the
-centre-of-pressure margin, coverage (shapely union) and the doubly covered area
-(union of pairwise overlaps, exact) are all recomputed here from the spec's formulas.
+centre-of-pressure margin (every 5 cm along each stroke, and at both ends),
+coverage (shapely union of the pad rectangles clipped to their faces) and the
+doubly covered area (union of pairwise overlaps, exact) are all recomputed here
+from the spec's formulas. Both the shipped-scenario tests (``test_plans.py``)
+and the fuzz tests (``test_plan_fuzz.py``) run it.
 
 Use :func:`check_plan` (raises ``AssertionError`` with a message on the first
 broken rule; returns per-panel coverage fractions).
@@ -17,34 +20,12 @@ import math
 import numpy as np
 import shapely
 
-TOP_KEYS = {
-    "format",
-    "created_by",
-    "scenario",
-    "frame",
-    "robot",
-    "mission",
-    "stances",
-    "strokes",
-    "drives",
-    "uncovered",
-    "summary",
-}
-SUMMARY_KEYS = {
-    "panels",
-    "face_area",
-    "covered_area",
-    "coverage",
-    "overlap",
-    "stances",
-    "strokes",
-    "drive_length",
-    "drive_time",
-    "sweep_time",
-    "mission_time",
-    "min_stability_margin",
-    "planning_time",
-}
+#: top-level and summary keys of a plan, in the order of spec/plan.md
+TOP_KEYS = ["format", "created_by", "scenario", "frame", "robot", "mission", "stances", "strokes", "drives",
+            "uncovered", "summary"]
+SUMMARY_KEYS = ["panels", "face_area", "covered_area", "coverage", "overlap", "stances", "strokes",
+                "drive_length", "drive_time", "sweep_time", "mission_time", "min_stability_margin",
+                "planning_time"]
 #: scenario.md robot defaults (names and units of the file)
 ROBOT_DEFAULTS = {
     "mass": 80.0,
@@ -246,38 +227,37 @@ def twice_area(face: Face, polys) -> float:
     return float(shapely.union_all(pieces).area) if pieces else 0.0
 
 
-def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[str, float]:
-    """Check a plan against its scenario document; returns per-panel coverage fractions."""
-    robot_s, mission_s = resolved(doc)
-    faces = faces_of(doc)
-    site = doc["site"]
-    g = float(site.get("gravity", 1.62))
-    # ---------------------------------------------------------------- structure and header blocks
-    assert set(plan) == TOP_KEYS, f"top-level keys {sorted(plan)}"
+def sample_points(p0, p1, step: float = SAMPLE):
+    """Points of a stroke at most ``step`` apart: spread end to end, and every ``step`` from the start."""
+    length = float(np.linalg.norm(p1 - p0))
+    n_pts = max(2, math.ceil(length / step) + 1)
+    even = p0 + np.linspace(0, 1, n_pts)[:, None] * (p1 - p0)
+    fixed = p0 + np.arange(0, length, step)[:, None] * (p1 - p0) / max(length, 1e-12)
+    return np.vstack([even, fixed])
+
+
+def _check_header(plan: dict, doc: dict, robot: dict, mission: dict) -> None:
+    assert list(plan) == TOP_KEYS, f"top-level keys {list(plan)} (want {TOP_KEYS}, in that order)"
     assert plan["format"] == "lunarsweep.plan/1"
-    assert set(plan["summary"]) == SUMMARY_KEYS, f"summary keys {sorted(plan['summary'])}"
+    assert list(plan["summary"]) == SUMMARY_KEYS, f"summary keys {list(plan['summary'])}"
     assert plan["frame"] == {"name": "site", "units": "m", "angles": "rad", "up": "z"}
     assert plan["scenario"]["name"] == doc["name"]
     assert set(plan["robot"]) == set(ROBOT_DEFAULTS), f"robot keys {sorted(plan['robot'])}"
     assert set(plan["mission"]) == set(MISSION_DEFAULTS), f"mission keys {sorted(plan['mission'])}"
-    for key, want in robot_s.items():
+    for key, want in robot.items():
         got = plan["robot"][key]
         assert np.allclose(
             np.asarray(got, dtype=float), np.asarray(want, dtype=float), rtol=1e-9, atol=1e-9
         ), f"robot.{key}: {got} != {want}"
-    for key, want in mission_s.items():
+    for key, want in mission.items():
         got = plan["mission"][key]
         if isinstance(want, (bool, str)):
             assert got == want and type(got) is type(want), f"mission.{key}: {got!r} != {want!r}"
         else:
             assert abs(float(got) - float(want)) < 1e-9, f"mission.{key}: {got} != {want}"
-    robot, mission = robot_s, mission_s
-    ylo, yhi = np.radians(robot["yaw_limits_deg"])
-    plo, phi = np.radians(robot["pitch_limits_deg"])
-    elo, ehi = robot["extension_limits"]
-    align_max = math.radians(robot["wrist_alignment_deg"])
-    eps_ang = 1e-9
-    # ---------------------------------------------------------------- ids and cross references
+
+
+def _check_ids(plan: dict, faces: dict) -> tuple[dict, dict]:
     stances = {s["id"]: s for s in plan["stances"]}
     strokes = {k["id"]: k for k in plan["strokes"]}
     assert len(stances) == len(plan["stances"]), "duplicate stance ids"
@@ -291,17 +271,34 @@ def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[s
     for s in plan["stances"]:
         assert s["strokes"], f"stance {s['id']} has no strokes"
         assert set(s["pose"]) == {"x", "y", "yaw"}
-    # ---------------------------------------------------------------- strokes
+    return stances, strokes
+
+
+def _check_strokes(plan: dict, faces: dict, strokes: dict, robot: dict, mission: dict, g: float) -> None:
+    """Every stroke from its stance: on its face, along the stroke axis, reachable every 5 cm, q_* = IK."""
+    ylo, yhi = np.radians(robot["yaw_limits_deg"])
+    plo, phi = np.radians(robot["pitch_limits_deg"])
+    elo, ehi = robot["extension_limits"]
+    align_max = math.radians(robot["wrist_alignment_deg"])
+    axis = mission["stroke_axis"]
     for st in plan["stances"]:
         base = (st["pose"]["x"], st["pose"]["y"], st["pose"]["yaw"])
         worst = math.inf
         for kid in st["strokes"]:
             k = strokes[kid]
             face = faces[k["panel"]]
-            assert abs(k["width"] - robot["pad_width"]) < 1e-12, f"{kid}: width {k['width']}"
-            assert (
-                abs(k["force"] - mission["force"]) < 1e-12
-                and abs(k["speed"] - mission["sweep_speed"]) < 1e-12
+            assert k["stance"] == st["id"], f"{kid}: stance {k['stance']} but listed by {st['id']}"
+            # exactly the plan's own robot/mission values, and those within 1e-12 of the resolved scenario
+            pad = robot["pad_width"]
+            assert k["width"] == plan["robot"]["pad_width"] and abs(k["width"] - pad) < 1e-12, (
+                f"{kid}: width {k['width']}"
+            )
+            assert k["force"] == plan["mission"]["force"] and abs(k["force"] - mission["force"]) < 1e-12, (
+                f"{kid}: force {k['force']}"
+            )
+            speed = mission["sweep_speed"]
+            assert k["speed"] == plan["mission"]["sweep_speed"] and abs(k["speed"] - speed) < 1e-12, (
+                f"{kid}: speed {k['speed']}"
             )
             p0, p1 = np.asarray(k["start"], dtype=float), np.asarray(k["end"], dtype=float)
             for p in (p0, p1):
@@ -312,45 +309,57 @@ def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[s
                 )
             length = float(np.linalg.norm(p1 - p0))
             assert length > 0, f"{kid}: zero-length stroke"
-            n_pts = max(2, math.ceil(length / SAMPLE) + 1)
-            pts = p0 + np.linspace(0, 1, n_pts)[:, None] * (p1 - p0)
-            q = ik(base, pts, robot)
-            assert np.all((q[:, 0] >= ylo - eps_ang) & (q[:, 0] <= yhi + eps_ang)), (
+            # scenario.md: ``slope`` strokes run along v, ``horizontal`` ones along u
+            across = abs((p1 - p0) @ (face.u if axis == "slope" else face.v))
+            assert across <= 1e-5, f"{kid}: runs {across:.2e} m across the stroke axis {axis!r}"
+            q = ik(base, sample_points(p0, p1), robot)
+            assert np.all((q[:, 0] >= ylo) & (q[:, 0] <= yhi)), (
                 f"{kid}: boom yaw {np.degrees(q[:, 0]).min():.3f}..{np.degrees(q[:, 0]).max():.3f} deg"
             )
-            assert np.all((q[:, 1] >= plo - eps_ang) & (q[:, 1] <= phi + eps_ang)), (
-                f"{kid}: pitch outside limits"
+            assert np.all((q[:, 1] >= plo) & (q[:, 1] <= phi)), (
+                f"{kid}: boom pitch {np.degrees(q[:, 1]).min():.3f}..{np.degrees(q[:, 1]).max():.3f} deg"
             )
-            assert np.all((q[:, 2] >= elo - 1e-9) & (q[:, 2] <= ehi + 1e-9)), (
+            assert np.all((q[:, 2] >= elo) & (q[:, 2] <= ehi)), (
                 f"{kid}: extension {q[:, 2].min():.4f}..{q[:, 2].max():.4f} outside limits"
             )
             d = boom_dir(base[2], q)
             ang = np.arccos(np.clip(-(d @ face.n), -1, 1))
-            assert np.all(ang <= align_max + 1e-9), f"{kid}: wrist alignment {np.degrees(ang.max()):.3f} deg"
+            assert np.all(ang <= align_max), f"{kid}: wrist alignment {np.degrees(ang.max()):.3f} deg"
             m = cop_margin(base[2], q, face.n, k["force"], robot, g)
-            assert np.all(m >= robot["stability_margin"] - 1e-9), f"{kid}: margin {m.min():.5f} m"
+            assert np.all(m >= robot["stability_margin"]), f"{kid}: margin {m.min():.5f} m"
             worst = min(worst, float(m.min()))
             for key, p in (("q_start", p0), ("q_end", p1)):
                 qq = ik(base, p, robot)
                 got = np.asarray(k[key], dtype=float)
                 err = np.abs(got - qq)
+                # as IK returns them (yaw in (-pi, pi]), and to 2e-6 with the yaw compared modulo 2 pi
+                assert np.allclose(got, qq, atol=2e-6), f"{kid}: {key} {k[key]} != IK {qq}"
                 err[0] = abs(wrap(got[0] - qq[0]))
                 assert np.all(err < 2e-6), f"{kid}: {key} {k[key]} != IK {qq}"
-                assert ylo - eps_ang <= got[0] <= yhi + eps_ang, f"{kid}: {key} yaw outside limits"
-        assert st["min_stability_margin"] >= robot["stability_margin"] - 1e-9
+                assert ylo <= got[0] <= yhi, f"{kid}: {key} yaw outside limits"
+        assert st["min_stability_margin"] >= robot["stability_margin"], (
+            f"{st['id']}: min_stability_margin {st['min_stability_margin']} below the robot's margin"
+        )
         assert abs(st["min_stability_margin"] - worst) < 1e-3, (
             f"{st['id']}: min_stability_margin {st['min_stability_margin']} != recomputed {worst}"
         )
-    s = plan["summary"]
     if plan["stances"]:
-        assert abs(s["min_stability_margin"] - min(x["min_stability_margin"] for x in plan["stances"])) < 1e-9
-    # ---------------------------------------------------------------- coverage, overlap, uncovered
+        worst_stance = min(x["min_stability_margin"] for x in plan["stances"])
+        assert plan["summary"]["min_stability_margin"] == worst_stance, (
+            f"summary.min_stability_margin {plan['summary']['min_stability_margin']} != {worst_stance}"
+        )
+
+
+def _check_coverage(
+    plan: dict, faces: dict, robot: dict, mission: dict, allow_uncovered: bool
+) -> dict[str, float]:
+    s = plan["summary"]
     polys = {pid: [] for pid in faces}
     for k in plan["strokes"]:
         polys[k["panel"]].append(stroke_polygon(faces[k["panel"]], k))
     face_area = sum(f.area for f in faces.values())
     cov_total = two_total = 0.0
-    per_face = {}
+    per_face, bounds = {}, {}
     unc = {}
     for u in plan["uncovered"]:
         assert u["panel"] in faces and u["panel"] not in unc, (
@@ -360,6 +369,11 @@ def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[s
     for pid, face in faces.items():
         covered = shapely.union_all(polys[pid]).area if polys[pid] else 0.0
         two = twice_area(face, polys[pid])
+        bounds[pid] = overlap_bound(face, robot["pad_width"], mission["overlap"], mission["stroke_axis"])
+        assert two <= bounds[pid] + 2e-3 * face.area, (
+            f"{pid}: doubly covered {two:.4f} m^2 > {bounds[pid]:.4f} m^2, the most that the fewest strokes"
+            f" of mission.overlap {mission['overlap']} need"
+        )
         per_face[pid] = covered / face.area
         cov_total += covered
         two_total += two
@@ -370,30 +384,51 @@ def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[s
                 f"{pid}: uncovered area {unc[pid]['area']} != {missing}"
             )
         else:
-            assert missing <= 2e-3 * face.area + 1e-6, (
-                f"{pid} misses {missing:.4f} m^2 and is not in 'uncovered'"
-            )
+            assert missing <= 2e-3 * face.area, f"{pid} misses {missing:.4f} m^2 and is not in 'uncovered'"
     if not allow_uncovered:
         assert not plan["uncovered"], plan["uncovered"]
     assert abs(s["face_area"] - face_area) < 1e-6
     assert abs(s["covered_area"] - cov_total) <= 2e-3 * face_area, (
         f"covered_area {s['covered_area']} != {cov_total}"
     )
+    assert abs(s["covered_area"] - s["coverage"] * s["face_area"]) < 1e-4, "covered_area != coverage x area"
     assert abs(s["coverage"] - cov_total / face_area) <= 2e-3, (
         f"coverage {s['coverage']} != {cov_total / face_area}"
     )
     assert abs(s["overlap"] - two_total / face_area) <= 2e-3, (
         f"overlap {s['overlap']} != {two_total / face_area}"
     )
-    assert s["panels"] == len(faces) and s["stances"] == len(stances) and s["strokes"] == len(strokes)
-    # ---------------------------------------------------------------- drives
+    bound_total = sum(bounds.values())
+    assert s["overlap"] <= bound_total / face_area + 2e-3, (
+        f"overlap {s['overlap']:.4f} > {bound_total / face_area:.4f}, the most that the fewest strokes of"
+        f" mission.overlap {mission['overlap']} need"
+    )
+    return per_face
+
+
+def overlap_bound(face: Face, pad: float, overlap: float, axis: str) -> float:
+    """Most doubly covered area [m^2] a face needs: its fewest parallel strokes, spread evenly.
+
+    ``n`` pads of width ``pad`` whose neighbours share at least ``overlap * pad`` cover an across-stroke
+    width ``W`` when ``n >= (W - pad) / (pad (1 - overlap)) + 1``. With the fewest such strokes the doubly
+    covered width is ``(n - 1) * overlap * pad`` when the edge pads overhang the face, at most
+    ``n * pad - W`` when they stay inside it: the bound is the latter, times the face's extent along
+    the strokes (pieces of a stroke split between stances abut, they do not overlap).
+    """
+    across, along = (face.w, face.h) if axis == "slope" else (face.h, face.w)
+    if across <= pad:
+        return 0.0
+    n = math.ceil((across - pad) / (pad * (1 - overlap)) - 1e-9) + 1
+    return along * (n * pad - across)
+
+
+def _check_drives(plan: dict, faces: dict, stances: dict, robot: dict, mission: dict, site: dict) -> float:
+    """Chained legs, endpoints, spacing, bounds, collisions, lengths; stance footprints; returns the total."""
     seq = ["start"] + [st["id"] for st in plan["stances"]]
     if mission["return_to_start"]:
         seq.append("start")
     legs = plan["drives"]
     want = list(zip(seq[:-1], seq[1:], strict=True))
-    if len(seq) == 1:
-        want = []
     assert [(d["from"], d["to"]) for d in legs] == want, f"drive chain {[(d['from'], d['to']) for d in legs]}"
     st0 = site["start"]
     pose_of = {sid: (x["pose"]["x"], x["pose"]["y"], x["pose"]["yaw"]) for sid, x in stances.items()}
@@ -402,11 +437,16 @@ def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[s
     obstacles += [f.ground() for f in faces.values()]
     tree = shapely.STRtree(obstacles)
     (xmin, xmax), (ymin, ymax) = site["bounds"]["x"], site["bounds"]["y"]
+
+    def inside(corners):
+        return bool(np.all((corners[..., 0] >= xmin) & (corners[..., 0] <= xmax)
+                           & (corners[..., 1] >= ymin) & (corners[..., 1] <= ymax)))
+
     total = 0.0
     for d in legs:
         path = np.asarray(d["path"], dtype=float)
         name = f"drive {d['from']}->{d['to']}"
-        assert path.ndim == 2 and path.shape[1] == 3 and len(path) >= 1, f"{name}: path shape"
+        assert path.ndim == 2 and path.shape[1] == 3 and len(path) >= 2, f"{name}: path shape {path.shape}"
         for end, ref_name in ((path[0], d["from"]), (path[-1], d["to"])):
             ref = pose_of[ref_name]
             assert abs(end[0] - ref[0]) < 1e-6 and abs(end[1] - ref[1]) < 1e-6, (
@@ -414,36 +454,48 @@ def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[s
             )
             assert abs(wrap(end[2] - ref[2])) < 1e-6, f"{name}: endpoint heading {end[2]} != {ref[2]}"
         step = np.diff(path, axis=0)
-        assert np.all(np.hypot(step[:, 0], step[:, 1]) <= 0.25 + 1e-9), f"{name}: entries > 0.25 m apart"
-        assert np.all(np.abs(wrap(step[:, 2])) <= 0.2 + 1e-9), f"{name}: entries > 0.2 rad apart"
+        assert np.all(np.hypot(step[:, 0], step[:, 1]) <= 0.25), f"{name}: entries > 0.25 m apart"
+        assert np.all(np.abs(wrap(step[:, 2])) <= 0.2), f"{name}: entries > 0.2 rad apart"
         corners = rover_polygons(path, robot["footprint"])
-        assert np.all((corners[..., 0] >= xmin - 1e-9) & (corners[..., 0] <= xmax + 1e-9)), (
-            f"{name}: leaves bounds"
-        )
-        assert np.all((corners[..., 1] >= ymin - 1e-9) & (corners[..., 1] <= ymax + 1e-9)), (
-            f"{name}: leaves bounds"
-        )
+        assert inside(corners), f"{name}: the rover leaves the site bounds"
         hits = tree.query(shapely.polygons(corners), predicate="intersects")
         assert hits.shape[1] == 0, f"{name}: collides at entry {hits[0][:1]} with obstacle {hits[1][:1]}"
         length = float(np.hypot(step[:, 0], step[:, 1]).sum())
         assert abs(d["length"] - length) <= 1e-4 + 1e-4 * length, f"{name}: length {d['length']} != {length}"
         total += d["length"]
     if plan["stances"]:
-        sp = np.array([pose_of[x] for x in stances])
-        assert (
-            tree.query(
-                shapely.polygons(rover_polygons(sp, robot["footprint"])), predicate="intersects"
-            ).shape[1]
-            == 0
-        ), "a stance footprint collides"
-        c = rover_polygons(sp, robot["footprint"])
-        assert np.all((c[..., 0] >= xmin - 1e-9) & (c[..., 0] <= xmax + 1e-9)), "a stance leaves the bounds"
-        assert np.all((c[..., 1] >= ymin - 1e-9) & (c[..., 1] <= ymax + 1e-9)), "a stance leaves the bounds"
-    assert abs(s["drive_length"] - total) < 1e-3
-    assert abs(s["drive_time"] - s["drive_length"] / robot["max_speed"]) < 1e-2
+        corners = rover_polygons(np.array([pose_of[x] for x in stances]), robot["footprint"])
+        hits = tree.query(shapely.polygons(corners), predicate="intersects")
+        assert hits.shape[1] == 0, "a stance footprint collides"
+        assert inside(corners), "a stance leaves the bounds"
+    return total
+
+
+def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[str, float]:
+    """Check a plan against its scenario document; returns per-panel coverage fractions.
+
+    Args:
+        plan: the plan as read back from its JSON.
+        doc: the scenario document (the YAML mapping of ``spec/scenario.md``: degrees, rows, defaults
+            left out).
+        allow_uncovered: if False, the plan must cover every face (empty ``uncovered``).
+    """
+    robot, mission = resolved(doc)
+    faces = faces_of(doc)
+    site = doc["site"]
+    g = float(site.get("gravity", 1.62))
+    _check_header(plan, doc, robot, mission)
+    stances, strokes = _check_ids(plan, faces)
+    _check_strokes(plan, faces, strokes, robot, mission, g)
+    per_face = _check_coverage(plan, faces, robot, mission, allow_uncovered)
+    s = plan["summary"]
+    assert s["panels"] == len(faces) and s["stances"] == len(stances) and s["strokes"] == len(strokes)
+    total = _check_drives(plan, faces, stances, robot, mission, site)
+    assert abs(s["drive_length"] - total) < 1e-4, f"drive_length {s['drive_length']} != {total}"
+    assert abs(s["drive_time"] - s["drive_length"] / robot["max_speed"]) < 1e-3
     sweep_min = sum(np.linalg.norm(np.subtract(k["end"], k["start"])) / k["speed"] for k in plan["strokes"])
-    assert s["sweep_time"] >= sweep_min - 1e-2
-    assert s["mission_time"] >= s["drive_time"] + s["sweep_time"] - 1e-2
+    assert s["sweep_time"] >= sweep_min - 1e-3, f"sweep_time {s['sweep_time']} < {sweep_min}"
+    assert s["mission_time"] >= s["drive_time"] + s["sweep_time"] - 1e-3
     for key in SUMMARY_KEYS:
         assert isinstance(s[key], (int, float)) and math.isfinite(s[key]), f"summary.{key} = {s[key]!r}"
     return per_face

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 import shapely
 from fuzz_oracle import whole_face_poses
@@ -97,4 +98,27 @@ def test_spec_checker_catches_a_broken_plan(tmp_path):
     bad = json.loads(json.dumps(plan))
     bad["stances"][0]["min_stability_margin"] += 0.01
     with pytest.raises(AssertionError, match="min_stability_margin"):
+        check_plan(bad, doc)
+    bad = json.loads(json.dumps(plan))
+    bad["stances"][0]["min_stability_margin"] += 0.01
+    bad["summary"]["min_stability_margin"] = min(s["min_stability_margin"] for s in bad["stances"])
+    with pytest.raises(AssertionError, match="recomputed"):
+        check_plan(bad, doc)
+    bad = {k: v for k, v in reversed(plan.items())}
+    with pytest.raises(AssertionError, match="top-level keys"):
+        check_plan(bad, doc)
+    # every stroke of a face twice (new ids, listed by their stances): the whole face doubly covered
+    bad = json.loads(json.dumps(plan))
+    stance_of = {s["id"]: s for s in bad["stances"]}
+    for i, k in enumerate([k for k in bad["strokes"] if k["panel"] == bad["strokes"][0]["panel"]]):
+        bad["strokes"].append(dict(k, id=f"K9{i:03d}"))
+        stance_of[k["stance"]]["strokes"].append(f"K9{i:03d}")
+    with pytest.raises(AssertionError, match="doubly covered"):
+        check_plan(bad, doc)
+    # a slope stroke turned 1 cm across its axis (still on the face)
+    bad = json.loads(json.dumps(plan))
+    face = faces_of(doc)[bad["strokes"][0]["panel"]]
+    k = bad["strokes"][0]
+    k["end"] = (np.asarray(k["end"]) - 0.01 * np.sign(face.uv(k["end"])[0] or 1.0) * face.u).tolist()
+    with pytest.raises(AssertionError, match="across the stroke axis"):
         check_plan(bad, doc)
