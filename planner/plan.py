@@ -45,7 +45,7 @@ from planner.order import order_stances
 from planner.reach import ReachModel
 from planner.reachtable import ReachTable, build_reach_table
 from planner.stances import cover_lower_bound, generate_candidates, set_cover
-from planner.timing import stance_times
+from planner.timing import release_distance, stance_times
 from planner.uncovered import explain_uncovered
 from wbc.kinematics import inverse, wrap_angle
 
@@ -514,7 +514,8 @@ def _build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray
                 "width": _r(robot.pad_width), "force": _r(mission.force), "speed": _r(mission.sweep_speed),
                 "q_start": q0.tolist(), "q_end": q1.tolist(),
             })
-            rows_here.append((length, mission.sweep_speed, q0, q1))
+            rows_here.append((length, mission.sweep_speed, q0, q1,
+                              release_distance(pose[2], q1, panel.normal, mission.force, robot)))
         if not ids_here:
             continue
         min_margin_all = min(min_margin_all, margin_here)

@@ -13,7 +13,10 @@ Per stroke (part of ``sweep_time``):
   closes in along the face normal at :data:`APPROACH_SPEED` until contact;
 - settle: :data:`SETTLE_TIME` dwell while the force settles on ``F_d``;
 - sweep: stroke length / ``mission.sweep_speed``;
-- lift-off: back to the standoff at :data:`LIFT_SPEED`.
+- lift-off: at :data:`LIFT_SPEED` until the pressed boom has unwound
+  (:func:`release_distance`: ``F_d / k_eq`` at the stroke's end, the boom
+  and the pad in series along the face normal; on a long boom reaching up at
+  a vertical face this is tens of centimetres), then back to the standoff.
 
 Between two strokes of the same stance (part of ``sweep_time``): the boom
 moves from the end of one to the start of the next at the joint rate limits,
@@ -40,6 +43,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from control.stiffness import rrp_tip_jacobian, task_stiffness
 from wbc.params import RobotParams
 
 #: distance of the pad from the face before approach and after lift-off [m]
@@ -113,25 +117,42 @@ def stow_time(q_from: Sequence[float], robot: RobotParams) -> float:
     return boom_move_time(q0, retracted, robot) + boom_move_time(retracted, stow, robot)
 
 
-def stroke_time(length: float, speed: float) -> float:
-    """Time [s] of one stroke: approach, settle, sweep of ``length`` [m] at ``speed`` [m/s], lift-off."""
+def release_distance(base_yaw: float, q: Sequence[float], normal: Sequence[float], force: float,
+                     robot: RobotParams) -> float:
+    """Normal travel [m] that unloads the pad pressing with ``force`` [N] at boom joints ``q``.
+
+    ``F / k_eq`` with ``k_eq`` the boom (yaw and pitch springs through the rigid boom's Jacobian)
+    and the pad in series along the face ``normal`` (:func:`control.stiffness.task_stiffness`),
+    ``base_yaw`` [rad] the stance heading.
+    """
+    jac = rrp_tip_jacobian(float(base_yaw) + float(q[0]), float(q[1]), float(q[2]))
+    k_eq = task_stiffness(jac, robot.yaw_stiffness, robot.pitch_stiffness, np.asarray(normal, dtype=float),
+                          robot.pad_stiffness)
+    return float(force) / float(k_eq)
+
+
+def stroke_time(length: float, speed: float, release: float = 0.0) -> float:
+    """Time [s] of one stroke: approach, settle, sweep of ``length`` [m] at ``speed`` [m/s], lift-off
+    (``release`` [m] of :func:`release_distance` plus the standoff)."""
     return (APPROACH_STANDOFF / APPROACH_SPEED + SETTLE_TIME + length / speed
-            + APPROACH_STANDOFF / LIFT_SPEED)
+            + (release + APPROACH_STANDOFF) / LIFT_SPEED)
 
 
-def stance_times(strokes: list[tuple[float, float, Sequence[float], Sequence[float]]],
-                 robot: RobotParams) -> tuple[float, float]:
+def stance_times(strokes: Sequence[tuple], robot: RobotParams) -> tuple[float, float]:
     """``(sweep, deploy_and_stow)`` times [s] of one stance.
 
     Args:
-        strokes: in execution order, ``(length [m], speed [m/s], q_start, q_end)``.
+        strokes: in execution order, ``(length [m], speed [m/s], q_start, q_end[, release [m]])``
+            with ``release`` the :func:`release_distance` at ``q_end`` (0 when left out).
         robot: for the joint rate limits and the stowed extension.
     """
     if not strokes:
         return 0.0, 0.0
     sweep = 0.0
-    for i, (length, speed, q0, _q1) in enumerate(strokes):
-        sweep += stroke_time(length, speed) + align_time(robot, float(q0[2]))
+    for i, row in enumerate(strokes):
+        length, speed, q0 = row[0], row[1], row[2]
+        release = float(row[4]) if len(row) > 4 else 0.0
+        sweep += stroke_time(length, speed, release) + align_time(robot, float(q0[2]))
         if i > 0:
             sweep += boom_move_time(strokes[i - 1][3], q0, robot)
     stow = stow_q(robot)

@@ -355,10 +355,14 @@ class MissionRunner:
         self._event("arrived", f"at {leg.get('to')}, position error {err:.3f} m")
 
     def _aim(self, point: np.ndarray, force_world=None) -> np.ndarray:
-        """Servo joints that put the sagging boom's pad on ``point`` (nominal sag model)."""
+        """Servo joints that put the sagging boom's pad on ``point`` (nominal sag model).
+
+        A point out of reach is aimed at the nearest joint limits; :attr:`_aim_point` is then the
+        point the aim reaches (where the in-air alignment looks for the pad)."""
         base = self.readings.base
         q_rigid = inverse(base, point, self.robot)
         q_rigid = np.clip(q_rigid, self.robot.joint_lower, self.robot.joint_upper)
+        self._aim_point = forward(base, q_rigid, self.robot)
         return np.clip(
             self.sag.servo_for(float(base[2]), q_rigid, force_world) + self._aim_bias,
             self.robot.joint_lower,
@@ -443,6 +447,10 @@ class MissionRunner:
             jac, _ = self.sag.effective_jacobian(base_yaw, self.readings.q, np.zeros(3))
             dq = inverse_jacobian(jac) @ err
             q_new = np.clip(q_cmd + dq, lo, hi)
+            if np.all(np.abs(q_new - q_cmd) < 1e-4):
+                self._event("align", f"pad off by {e_n:+.3f} m along the normal, {e_p:.3f} m in plane, "
+                            "the correction is at the joint limits: approaching anyway")
+                return True
             self._event("align", f"look {look + 1}: pad off by {e_n:+.3f} m along the normal, "
                         f"{e_p:.3f} m in plane; servos {np.round(q_new - q_cmd, 4).tolist()}")
             self._aim_bias += q_new - q_cmd
@@ -474,11 +482,10 @@ class MissionRunner:
         self._tangent_uv = np.array([frame.t @ panel.u, frame.t @ panel.v])
         self._last_mark = None
         n = frame.n
-        standoff = stroke.start + timing.APPROACH_STANDOFF * n
-        q_pre = self._aim(standoff)
+        q_pre = self._aim(stroke.start + timing.APPROACH_STANDOFF * n)
         phase = "deploy" if first else "move"
         self._event(phase, f"to {np.round(q_pre, 4).tolist()}")
-        if not self._joint_move(phase, q_pre) or not self._align(standoff, q_pre, frame):
+        if not self._joint_move(phase, q_pre) or not self._align(self._aim_point, q_pre, frame):
             self._event("abandon", "the boom met an obstacle on its way to the stroke")
             self.executed_strokes.append(entry)
             return
@@ -658,7 +665,7 @@ class MissionRunner:
                 q_now = self.readings.q
                 self._joint_move("stow", np.array([q_now[0], q_now[1], stow[2]]))
                 self._joint_move("stow", stow)
-                self._account(todo)
+                self._account(todo, float(stance["pose"]["yaw"]))
             last = next((d for d in drives if d.get("to") == "start"), None)
             if last is not None and self.max_strokes is None:
                 self._drive(last)
@@ -667,12 +674,17 @@ class MissionRunner:
             self.progress(f"mission aborted at t = {self.t:.1f} s: the rover tipped over")
         self.planned_time += sum(float(d.get("length", 0.0)) for d in self.executed_drives) / r.max_speed
 
-    def _account(self, strokes: list[dict]) -> None:
-        """Add the planner's time model of these strokes (one stance) to ``planned_time``."""
+    def _account(self, strokes: list[dict], base_yaw: float) -> None:
+        """Add the planner's time model of these strokes (one stance at heading ``base_yaw``) to
+        ``planned_time``."""
         items = []
         for s in strokes:
             ln = float(np.linalg.norm(np.asarray(s["end"]) - np.asarray(s["start"])))
-            items.append((ln, float(s.get("speed", self.mission.sweep_speed)), s["q_start"], s["q_end"]))
+            normal = self.scenario.panel(s["panel"]).normal
+            force = float(s.get("force", self.mission.force))
+            release = timing.release_distance(base_yaw, s["q_end"], normal, force, self.robot)
+            items.append((ln, float(s.get("speed", self.mission.sweep_speed)), s["q_start"], s["q_end"],
+                          release))
         sweep, deploy = timing.stance_times(items, self.robot)
         self.planned_time += sweep + deploy
 
