@@ -31,6 +31,7 @@ from scipy import sparse
 
 from control.errors import InputError, LunarsweepError
 from planner import __version__
+from planner.boompath import boom_reach_radius
 from planner.collision import FootprintChecker
 from planner.coverage import (
     coverage_areas,
@@ -45,7 +46,7 @@ from planner.order import order_stances
 from planner.reach import ReachModel
 from planner.reachtable import ReachTable, build_reach_table
 from planner.stances import cover_lower_bound, generate_candidates, set_cover
-from planner.timing import release_distance, stance_times
+from planner.timing import release_distance, stance_times, standoff_joints
 from planner.uncovered import explain_uncovered
 from wbc.kinematics import inverse, wrap_angle
 
@@ -515,13 +516,15 @@ def _build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray
                 "q_start": q0.tolist(), "q_end": q1.tolist(),
             })
             rows_here.append((length, mission.sweep_speed, q0, q1,
-                              release_distance(pose[2], q1, panel.normal, mission.force, robot)))
+                              release_distance(pose[2], q1, panel.normal, mission.force, robot),
+                              standoff_joints(pose, pa, panel.normal, robot),
+                              standoff_joints(pose, pb, panel.normal, robot)))
         if not ids_here:
             continue
         min_margin_all = min(min_margin_all, margin_here)
         stances.append({"id": sid[c], "pose": {"x": _r(pose[0]), "y": _r(pose[1]), "yaw": _r(pose[2])},
                         "strokes": ids_here, "min_stability_margin": _r(margin_here)})
-        timing_rows.append(rows_here)
+        timing_rows.append((pose, rows_here))
     if dropped:
         raise NoPlanError(f"internal check failed: {dropped} strokes did not pass the 1 cm re-check; "
                           "this is a planner bug, please report it with the scenario")
@@ -552,8 +555,12 @@ def _build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray
         twice += two
     sweep = 0.0
     deploy = 0.0
-    for rows in timing_rows:
-        s_t, d_t = stance_times(rows, robot)
+    centers = np.array([p.center for p in scenario.panels], dtype=float).reshape(-1, 3)
+    reach = boom_reach_radius(robot, max((max(p.width, p.height) for p in scenario.panels), default=0.0))
+    for pose, rows in timing_rows:
+        # the faces the boom could meet from this stance (the deploy and stow go around them)
+        near = np.flatnonzero(np.hypot(*(centers[:, :2] - pose[:2]).T) <= reach)
+        s_t, d_t = stance_times(rows, robot, pose, [scenario.panels[i] for i in near])
         sweep += s_t
         deploy += d_t
     drive_time = drive_len / robot.max_speed

@@ -28,9 +28,11 @@ profile: a ramp of one period leaves that mode at rest), plus
 :data:`MOVE_OVERHEAD` for the final servo correction.
 
 Per stance (part of ``mission_time`` only): deploy from the stowed boom
-:data:`STOW_Q` to the first stroke (one move), stow after the last one in two
-moves, as the runner does: the extension retracts first (a long boom is not
-swung), then yaw and pitch return (:func:`stow_time`).
+:data:`STOW_Q` to the first stroke's standoff (one move), stow after the last one
+in two moves, as the runner does: the extension retracts first (a long boom is
+not swung), then yaw and pitch return (:func:`stow_time`). A move that would
+sweep the pad through a face goes around it by a yaw detour
+(:mod:`planner.boompath`), here and in the runner alike.
 
 Drives: ``drive_time = Σ length / robot.max_speed``.
 ``mission_time = drive_time + sweep_time + Σ (deploy + stow)``.
@@ -44,6 +46,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from control.stiffness import rrp_tip_jacobian, task_stiffness
+from planner.boompath import boom_waypoints
+from wbc.kinematics import inverse
 from wbc.params import RobotParams
 
 #: distance of the pad from the face before approach and after lift-off [m]
@@ -109,12 +113,51 @@ def boom_move_time(q_from: Sequence[float], q_to: Sequence[float], robot: RobotP
     return max(cruise + 0.5 * (ta + td), ta + td) + MOVE_OVERHEAD
 
 
-def stow_time(q_from: Sequence[float], robot: RobotParams) -> float:
-    """Time [s] to stow from ``q_from``: retract the extension, then return yaw and pitch."""
+def path_time(q_from: Sequence[float], waypoints: Sequence[Sequence[float]], robot: RobotParams) -> float:
+    """Time [s] of the boom moves ``q_from → waypoints[0] → ...`` (:func:`boom_move_time` each)."""
+    t, q = 0.0, np.asarray(q_from, dtype=float)
+    for w in waypoints:
+        t += boom_move_time(q, w, robot)
+        q = np.asarray(w, dtype=float)
+    return t
+
+
+def stow_waypoints(
+    q_from: Sequence[float], robot: RobotParams, base_pose=None, panels=()
+) -> list[np.ndarray]:
+    """Waypoints of the stow from ``q_from``: retract the extension, then return yaw and pitch,
+    each leg around the faces of ``panels`` (:func:`planner.boompath.boom_waypoints`; none given:
+    straight)."""
     q0 = np.asarray(q_from, dtype=float)
     stow = stow_q(robot)
     retracted = np.array([q0[0], q0[1], stow[2]])
-    return boom_move_time(q0, retracted, robot) + boom_move_time(retracted, stow, robot)
+    if base_pose is None or not panels:
+        return [retracted, stow]
+    legs = boom_waypoints(base_pose, q0, retracted, panels, robot)
+    return legs + boom_waypoints(base_pose, retracted, stow, panels, robot)
+
+
+def deploy_waypoints(
+    q_to: Sequence[float], robot: RobotParams, base_pose=None, panels=()
+) -> list[np.ndarray]:
+    """Waypoints of the deploy from the stowed boom to ``q_to`` (around the faces of ``panels``)."""
+    if base_pose is None or not panels:
+        return [np.asarray(q_to, dtype=float)]
+    return boom_waypoints(base_pose, stow_q(robot), q_to, panels, robot)
+
+
+def stow_time(q_from: Sequence[float], robot: RobotParams, base_pose=None, panels=()) -> float:
+    """Time [s] to stow from ``q_from`` along :func:`stow_waypoints`."""
+    return path_time(q_from, stow_waypoints(q_from, robot, base_pose, panels), robot)
+
+
+def standoff_joints(base_pose: Sequence[float], point: Sequence[float], normal: Sequence[float],
+                    robot: RobotParams) -> np.ndarray:
+    """Rigid-boom joints [rad, rad, m] at :data:`APPROACH_STANDOFF` off the face at ``point``
+    (clipped to the joint limits: the runner's aim before an approach and after a lift-off)."""
+    p = np.asarray(point, dtype=float) + APPROACH_STANDOFF * np.asarray(normal, dtype=float)
+    q = inverse(np.asarray(base_pose, dtype=float), p, robot)
+    return np.clip(q, robot.joint_lower, robot.joint_upper)
 
 
 def release_distance(base_yaw: float, q: Sequence[float], normal: Sequence[float], force: float,
@@ -138,13 +181,20 @@ def stroke_time(length: float, speed: float, release: float = 0.0) -> float:
             + (release + APPROACH_STANDOFF) / LIFT_SPEED)
 
 
-def stance_times(strokes: Sequence[tuple], robot: RobotParams) -> tuple[float, float]:
+def stance_times(
+    strokes: Sequence[tuple], robot: RobotParams, base_pose=None, panels=()
+) -> tuple[float, float]:
     """``(sweep, deploy_and_stow)`` times [s] of one stance.
 
     Args:
-        strokes: in execution order, ``(length [m], speed [m/s], q_start, q_end[, release [m]])``
-            with ``release`` the :func:`release_distance` at ``q_end`` (0 when left out).
+        strokes: in execution order, ``(length [m], speed [m/s], q_start, q_end[, release [m]
+            [, standoff_start, standoff_end]])`` with ``release`` the :func:`release_distance` at
+            ``q_end`` (0 when left out) and the standoffs the :func:`standoff_joints` before the
+            approach and after the lift-off (``q_start``/``q_end`` when left out).
         robot: for the joint rate limits and the stowed extension.
+        base_pose: the stance ``(x, y, yaw)``; with ``panels``, the deploy and the stow go around
+            the faces as the runner's do (:func:`deploy_waypoints`, :func:`stow_waypoints`).
+        panels: the scenario's panels.
     """
     if not strokes:
         return 0.0, 0.0
@@ -155,6 +205,9 @@ def stance_times(strokes: Sequence[tuple], robot: RobotParams) -> tuple[float, f
         sweep += stroke_time(length, speed, release) + align_time(robot, float(q0[2]))
         if i > 0:
             sweep += boom_move_time(strokes[i - 1][3], q0, robot)
+    first, last = strokes[0], strokes[-1]
+    q_deploy = first[5] if len(first) > 5 else first[2]
+    q_stow_from = last[6] if len(last) > 6 else last[3]
     stow = stow_q(robot)
-    deploy = boom_move_time(stow, strokes[0][2], robot) + stow_time(strokes[-1][3], robot)
-    return sweep, deploy
+    deploy = path_time(stow, deploy_waypoints(q_deploy, robot, base_pose, panels), robot)
+    return sweep, deploy + stow_time(q_stow_from, robot, base_pose, panels)

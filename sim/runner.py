@@ -49,6 +49,7 @@ from control.stroke import Stroke
 from control.stroke_controller import StrokeController
 from control.tangential import TangentialGains
 from planner import timing
+from planner.boompath import boom_waypoints
 from planner.coverage import coverage_areas
 from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
 from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, inverse_jacobian
@@ -90,6 +91,10 @@ HOLD_GAIN = 1.0
 #: extra approach distance beyond the standoff before giving up [m]
 APPROACH_EXTRA = 0.25
 MAX_RETRIES = 3
+#: the pad's mass the controller compensates in the wrist readings in free air (datasheet) [kg]
+PAD_MASS = 0.02
+#: fresh readings in a row above the threshold that make a collision during a free-air move
+BUMP_SAMPLES = 3
 #: in-air alignment before each approach (vision, see :meth:`MissionRunner._align`): the pad's mean
 #: position over one bending period must be this close to the standoff point along the face normal ...
 ALIGN_NORMAL_TOL = 0.02  # [m]
@@ -289,6 +294,28 @@ class MissionRunner:
             self.cur.event(self.t, name, detail)
 
     # --------------------------------------------------------------- motions
+    def _bump_detector(self) -> Callable[[Readings], float | None]:
+        """A fresh free-air collision detector: fed each tick's readings, it returns the force [N]
+        once :data:`BUMP_SAMPLES` fresh readings in a row were above the threshold, else ``None``.
+
+        The force is the 3-axis wrist reading minus the pad's own weight (:data:`PAD_MASS`, the
+        payload compensation of a wrist sensor: on Earth the pad's 0.2 N would otherwise read as a
+        push once the boom points up); the threshold ``max(0.3 F_d, 6 σ, 0.2 N)``.
+        """
+        thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
+        weight = np.array([0.0, 0.0, -PAD_MASS * self.gravity])  # what the sensor reads of it
+        count = [0, -math.inf]
+
+        def bumped(r: Readings) -> float | None:
+            if r.wrist_force is None or r.t == count[1]:
+                return None
+            count[1] = r.t
+            f = float(np.linalg.norm(r.wrist_force - weight))
+            count[0] = count[0] + 1 if f > thr else 0
+            return f if count[0] >= BUMP_SAMPLES else None
+
+        return bumped
+
     def _joint_move(self, phase: str, q_target: np.ndarray) -> bool:
         """Coordinated joint move; stops and backs off if the force sensor feels a collision.
 
@@ -301,11 +328,11 @@ class MissionRunner:
         td = timing.move_ramp_time(self.robot, float(q_target[2]))
         mv = JointMove(self.t, r.q, q_target, self.rates, accel_time=ta, decel_time=td)
         t_end = self.t + mv.duration
-        thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
+        bumped = self._bump_detector()
         while self.t < t_end:
             rate = mv.rate(self.t)
-            f = self.readings.force
-            if f is not None and f > thr:
+            f = bumped(self.readings)
+            if f is not None:
                 self._event("collision", f"force {f:.2f} N during {phase}: move stopped, backing off")
                 for _ in range(int(0.5 / self.dt)):
                     self._step(phase, 0.0, 0.0, -rate)
@@ -328,6 +355,22 @@ class MissionRunner:
             if np.all(np.abs(e) < 1e-4):
                 break
             self._step(phase, 0.0, 0.0, np.clip(5.0 * e, -self.rates, self.rates))
+        return True
+
+    def _move_around(self, phase: str, q_target: np.ndarray, waypoints=None) -> bool:
+        """Joint moves to ``q_target`` that keep the pad off the faces it is not meant to touch:
+        straight, or by the yaw detour of :func:`planner.boompath.boom_waypoints` (given as
+        ``waypoints``, or found here from the encoders and odometry)."""
+        if waypoints is None:
+            waypoints = boom_waypoints(self.readings.base, self.readings.q, q_target, self.scenario.panels,
+                                       self.robot)
+        y0, y1 = float(self.readings.q[0]), float(q_target[0])
+        aside = [float(w[0]) for w in waypoints[:-1] if abs(w[0] - y0) > 1e-9 and abs(w[0] - y1) > 1e-9]
+        if aside:
+            self._event("detour", f"{phase}: around a face, boom turned aside to yaw {aside[0]:+.2f} rad")
+        for w in waypoints:
+            if not self._joint_move(phase, np.asarray(w, dtype=float)):
+                return False
         return True
 
     def _drive(self, leg: dict) -> None:
@@ -377,15 +420,16 @@ class MissionRunner:
             the mean; ``"collision"`` when the force sensor felt one meanwhile; ``"blind"`` when
             fewer than two vision frames came.
         """
-        thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
+        bumped = self._bump_detector()
         frames: list[np.ndarray] = []
         t_first = None
         hold = np.zeros(3)
         t_end = self.t + window + 2.0 * self.robot.vision_latency + 1.0  # no frames at all: give up
         while self.t < t_end:
             r = self._step("align", 0.0, 0.0, hold)
-            if r.force is not None and r.force > thr:
-                self._event("collision", f"force {r.force:.2f} N while aligning")
+            f = bumped(r)
+            if f is not None:
+                self._event("collision", f"force {f:.2f} N while aligning")
                 return "collision"
             if r.tip_fresh and r.tip is not None:
                 t_first = r.tip_time if t_first is None else t_first
@@ -485,7 +529,7 @@ class MissionRunner:
         q_pre = self._aim(stroke.start + timing.APPROACH_STANDOFF * n)
         phase = "deploy" if first else "move"
         self._event(phase, f"to {np.round(q_pre, 4).tolist()}")
-        if not self._joint_move(phase, q_pre) or not self._align(self._aim_point, q_pre, frame):
+        if not self._move_around(phase, q_pre) or not self._align(self._aim_point, q_pre, frame):
             self._event("abandon", "the boom met an obstacle on its way to the stroke")
             self.executed_strokes.append(entry)
             return
@@ -662,10 +706,9 @@ class MissionRunner:
                 self.cur = None
                 self.stroke_index = -1
                 self._event("stow", "retract the extension, then yaw and pitch")
-                q_now = self.readings.q
-                self._joint_move("stow", np.array([q_now[0], q_now[1], stow[2]]))
-                self._joint_move("stow", stow)
-                self._account(todo, float(stance["pose"]["yaw"]))
+                legs = timing.stow_waypoints(self.readings.q, r, self.readings.base, self.scenario.panels)
+                self._move_around("stow", stow, legs)
+                self._account(todo, stance["pose"])
             last = next((d for d in drives if d.get("to") == "start"), None)
             if last is not None and self.max_strokes is None:
                 self._drive(last)
@@ -674,18 +717,20 @@ class MissionRunner:
             self.progress(f"mission aborted at t = {self.t:.1f} s: the rover tipped over")
         self.planned_time += sum(float(d.get("length", 0.0)) for d in self.executed_drives) / r.max_speed
 
-    def _account(self, strokes: list[dict], base_yaw: float) -> None:
-        """Add the planner's time model of these strokes (one stance at heading ``base_yaw``) to
-        ``planned_time``."""
+    def _account(self, strokes: list[dict], pose: dict) -> None:
+        """Add the planner's time model of these strokes (one stance at ``pose``, the plan's
+        ``{x, y, yaw}``) to ``planned_time``."""
+        base = np.array([float(pose["x"]), float(pose["y"]), float(pose["yaw"])])
         items = []
         for s in strokes:
             ln = float(np.linalg.norm(np.asarray(s["end"]) - np.asarray(s["start"])))
             normal = self.scenario.panel(s["panel"]).normal
             force = float(s.get("force", self.mission.force))
-            release = timing.release_distance(base_yaw, s["q_end"], normal, force, self.robot)
+            release = timing.release_distance(base[2], s["q_end"], normal, force, self.robot)
             items.append((ln, float(s.get("speed", self.mission.sweep_speed)), s["q_start"], s["q_end"],
-                          release))
-        sweep, deploy = timing.stance_times(items, self.robot)
+                          release, timing.standoff_joints(base, s["start"], normal, self.robot),
+                          timing.standoff_joints(base, s["end"], normal, self.robot)))
+        sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario.panels)
         self.planned_time += sweep + deploy
 
     # ------------------------------------------------------------------ results

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,3 +75,54 @@ def test_ramps_of_one_period_leave_the_mode_at_rest(dq):
         return math.hypot(x, v / w)
 
     assert residual(period) < 0.02 * residual(0.6 * period)
+
+
+def test_the_benchtop_mission_never_touches_the_board_outside_its_stroke(tmp_path):
+    """Deploy and stow go around the board's lower edge (planner.boompath): no collision stop, no
+    pad inside the board from its edge, and the plan's time includes the detours."""
+    from planner.plan import plan_scenario
+    from planner.scenario import load_scenario
+    from sim.runner import simulate_plan
+
+    root = Path(__file__).resolve().parents[2]
+    sc = load_scenario(root / "scenarios" / "benchtop.yaml")
+    plan = plan_scenario(sc, seed=0)
+    m = simulate_plan(plan, sc, seed=0)
+    events = [e["event"] for e in m["events"]]
+    assert "collision" not in events and "detour" in events
+    assert m["pad_intrusions"] == 0
+    assert m["mission_time"] == pytest.approx(m["mission_time_planned"], rel=0.10)
+
+
+def _benchtop_runner():
+    from planner.plan import plan_scenario
+    from planner.scenario import load_scenario
+    from sim.runner import MissionRunner
+
+    root = Path(__file__).resolve().parents[2]
+    sc = load_scenario(root / "scenarios" / "benchtop.yaml")
+    return MissionRunner(plan_scenario(sc, seed=0), sc, seed=0)
+
+
+def test_a_push_on_the_pad_stops_a_boom_move_but_its_own_weight_does_not():
+    """Earth gravity, the boom pitching up to 1.2 rad: the pad's 0.2 N weight along the boom is
+    compensated (no stop); a 1 N push on the pad halfway through stops the move and backs off."""
+    r = _benchtop_runner()
+    q_up = np.array([0.6, 1.2, 0.3])  # turned aside: clear of the board
+    assert r._joint_move("move", q_up)
+    assert not any(e["event"] == "collision" for e in r.events)
+    assert np.allclose(r.readings.q, q_up, atol=1e-3)
+
+    r2 = _benchtop_runner()
+    step = r2._step
+
+    def pushed(phase, *a, **k):
+        if r2.t > 2.0:
+            r2.plant.external_tip_force[:] = (0.0, 0.0, -1.0)
+        return step(phase, *a, **k)
+
+    r2._step = pushed
+    assert not r2._joint_move("move", q_up)
+    bumps = [e for e in r2.events if e["event"] == "collision"]
+    assert len(bumps) == 1 and 2.0 < bumps[0]["t"] < 2.1
+    assert r2.readings.q[1] < 1.0  # stopped short of the target
