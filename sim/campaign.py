@@ -333,7 +333,13 @@ class PoolBackend:
         if self.ex is None:
             self.ex = self._make(self.workers)
         try:
-            futures = {self.ex.submit(_pool_task, s): s for s in specs}
+            futures = {}
+            for s in specs:
+                try:
+                    futures[self.ex.submit(_pool_task, s)] = s
+                except BrokenProcessPool:  # a worker died while we were still submitting
+                    broken = True
+                    break
             for f in as_completed(futures):
                 try:
                     rec = f.result()
