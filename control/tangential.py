@@ -1,7 +1,7 @@
 r"""Tangential (along-stroke) and lateral loop from the delayed vision estimate of the tip.
 
 At ``mission.tangential_rate`` (10 Hz) the loop computes, and then holds
-(zero-order hold) until its next update,
+(zero-order hold; ``smooth``: ramps to it, see below) until its next update,
 
 .. math::
     v_t = \dot s_{task} + K_p\,(s_{task}(t_m) - \hat s), \qquad v_l = -K_l\,\hat l
@@ -28,7 +28,27 @@ Stiction (``TangentialGains.stick_hold``): on a long compliant boom the tangenti
 the pad is only ``≈ k/e²`` (3 N/m at 8 m), so the servos must wind the boom ``μ_s N / k_t``
 (0.3 m) before the pad breaks away. While it is stuck the loop winds at the feedforward speed
 only (the position correction would add up to the speed cap and release the pad violently), and
-at break-away the reference restarts at the pad, with its ramp.
+at break-away the reference is shifted back onto the pad (``breakaway_shift``).
+
+Why friction matters for the *normal* force (issue 6, measured in the simulated missions): the
+boom's lumped compliances couple a tangential pad force into the normal direction. While the pad
+slides, a change ``Δf_t`` of the friction force moves the normal force by ``−k_eq C_nt Δf_t``
+(``C = control.stiffness.task_compliance``), and ``k_eq C_nt`` is 0.65–1.1 N/N at 1.2–9.6 m reach
+in these missions: each newton of friction change is about a newton of normal force error. While
+it is stuck the pad pins the tip and the admittance sees ``k_stuck = (1/k_ee + C_nn − C_nt²/C_tt)⁻¹``,
+1–137 times ``k_eq``, so its loop is under-damped there. Hence the loop avoids friction changes:
+
+* ``no_reverse``: the normal force built up in SETTLE deflects the boom along the stroke
+  (``C_tn F_d``: 0.15–0.3 m at 8 m reach), so the pad may sit ahead of the stroke start when the
+  sweep begins; a reference from the start would pull it back and reverse its friction
+  (``Δf_t = 2 μ_d F_d`` = 1.2 N, a 1.2 N normal error at 8 m). The reference starts at the pad.
+* ``breakaway_shift``: restarting the reference from rest at break-away stops the servos while the
+  boom is wound up, the boom unwinds, the pad surges and sticks again; the shifted reference keeps
+  its speed profile.
+* ``smooth``: the command ramps linearly from one update's value to the next over the period (it is
+  reached one period later) instead of stepping at 10 Hz; with ``gain`` 0.5 (was 1) the vision noise
+  (5 mm) reaches the servo rates at half the amplitude. Both lower the RMS force error of the stiff
+  1.2 m boom, where the 10 Hz rate steps kept the pitch bending mode (9 rad/s) ringing: 0.19 → 0.12 N.
 """
 
 from __future__ import annotations
@@ -64,10 +84,16 @@ class TangentialGains:
             speed only, not at the speed cap), and at break-away the reference restarts from the
             pad's estimate with its ramp, so the lag accumulated while stuck is not caught up.
         breakaway_distance: pad travel that counts as break-away [m] (4 sigma of the vision noise).
+        no_reverse: a :meth:`TangentialLoop.start` without ``s0`` starts the reference at the pad's
+            fresh estimate when it is ahead of the resume point (never pull the pad back at a start).
+        breakaway_shift: at break-away, shift the reference back onto the pad (its estimate at
+            capture time) keeping its speed profile; ``False``: restart it at the pad from rest.
+        smooth: ramp the command linearly from the previous update's value to the new one over one
+            period (``False``: zero-order hold, the value steps at each update).
     """
 
-    gain: float = 1.0
-    lateral_gain: float = 1.0
+    gain: float = 0.5
+    lateral_gain: float = 0.5
     ramp_time: float = 1.0
     speed_cap_factor: float = 2.0
     end_tolerance: float = 0.01
@@ -77,6 +103,9 @@ class TangentialGains:
     approach_gain: float = 0.3
     stick_hold: bool = True
     breakaway_distance: float = 0.02
+    no_reverse: bool = True
+    breakaway_shift: bool = True
+    smooth: bool = True
 
     def __post_init__(self) -> None:
         for name in (
@@ -175,6 +204,8 @@ class TangentialLoop:
         self._finished_at: float | None = None
         self._stuck_at: float | None = None
         self._lag: float | None = None  # [m] filtered s_task(t_m) − ŝ of the running segment
+        self._from: tuple[float, float] | None = None
+        self._t_upd = -math.inf
 
     # -- reference -----------------------------------------------------------------
     @property
@@ -187,8 +218,16 @@ class TangentialLoop:
         return self._resume_s
 
     def start(self, t: float, s0: float | None = None) -> None:
-        """(Re)start the reference at time ``t`` [s] from ``s0`` [m] (default: :attr:`resume_point`)."""
-        s0 = self._resume_s if s0 is None else s0
+        """(Re)start the reference at time ``t`` [s] from ``s0`` [m].
+
+        Default ``s0``: the :attr:`resume_point`, or with ``gains.no_reverse`` the latest estimate
+        (no older than ``max_estimate_age``) when the pad is ahead of it.
+        """
+        if s0 is None:
+            s0 = self._resume_s
+            est = self._estimate
+            if self.gains.no_reverse and est is not None and t - est[2] <= self.gains.max_estimate_age:
+                s0 = max(s0, est[0])  # never start by pulling the pad back against its friction
         s0 = min(max(float(s0), 0.0), self.length)
         self._ref = RampReference(t, s0, self.length, self.speed, self.gains.ramp_time)
         est = self._estimate
@@ -196,6 +235,7 @@ class TangentialLoop:
         self._next_update = t
         self._finished_at = None
         self._lag = None
+        self._from = None
 
     def pause(self, t: float) -> float:
         """Stop the reference (the command becomes 0); returns the resume point [m].
@@ -270,10 +310,15 @@ class TangentialLoop:
         return min(max(v_t, -cap), cap), min(max(v_l, -cap), cap)
 
     def update(self, t: float) -> tuple[float, float]:
-        """``(v_t, v_l)`` [m/s] at ``t``: recomputed at the loop rate, held in between."""
+        """``(v_t, v_l)`` [m/s] at ``t``: recomputed at the loop rate; held in between, or with
+        ``smooth`` ramped from the previous update's value to this one, reached one period later."""
         if self._ref is None:
             return 0.0, 0.0
         if t + 1e-9 < self._next_update:
+            if self.gains.smooth and self._from is not None:
+                w = min(max((t - self._t_upd) / self.period, 0.0), 1.0)
+                a, b = self._from, self._held
+                return a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])
             return self._held
         g, ref = self.gains, self._ref
         feedforward = (ref.position(t + self.period) - ref.position(t)) / self.period
@@ -283,9 +328,15 @@ class TangentialLoop:
             # the pad broke away: the reference restarts where the pad is, with its ramp (no catch-up
             # of the lag the stuck pad accumulated, which would shoot the released pad ahead)
             self._stuck_at = None
-            self._ref = ref = RampReference(
-                t, min(max(est[0], 0.0), self.length), self.length, self.speed, g.ramp_time
-            )
+            if g.breakaway_shift:
+                # shift the reference back onto the pad, keeping its speed profile: the servos keep
+                # their speed (stopping them and ramping up again lets the wound-up boom unwind)
+                lag = ref.position(est[2]) - est[0]
+                self._ref = ref = RampReference(ref.t0, ref.s0 - lag, self.length, self.speed, g.ramp_time)
+            else:
+                self._ref = ref = RampReference(
+                    t, min(max(est[0], 0.0), self.length), self.length, self.speed, g.ramp_time
+                )
             feedforward = (ref.position(t + self.period) - ref.position(t)) / self.period
             v_t = feedforward
         if est is not None and t - est[2] <= g.max_estimate_age:
@@ -297,7 +348,15 @@ class TangentialLoop:
             v_t += corr
             v_l = -g.lateral_gain * l_hat
         cap = g.speed_cap_factor * self.speed
+        if self.gains.smooth:
+            if self._from is None:
+                self._from = self._held
+            else:
+                w = min(max((t - self._t_upd) / self.period, 0.0), 1.0)
+                a, b = self._from, self._held
+                self._from = (a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]))
+            self._t_upd = t
         self._held = (min(max(v_t, -cap), cap), min(max(v_l, -cap), cap))
         while self._next_update <= t + 1e-9:
             self._next_update += self.period
-        return self._held
+        return self._from if self.gains.smooth else self._held

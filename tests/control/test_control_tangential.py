@@ -49,7 +49,7 @@ def test_ramp_reference_profile():
 
 
 def test_command_is_held_between_updates():
-    loop = TangentialLoop(1.0, 0.05, 10.0)
+    loop = TangentialLoop(1.0, 0.05, 10.0, TangentialGains(smooth=False))
     loop.start(0.0)
     rng = np.random.default_rng(1)
     cmds = []
@@ -60,6 +60,34 @@ def test_command_is_held_between_updates():
     cmds = np.array(cmds).reshape(-1, 50)  # 50 ticks = 0.1 s per update
     assert np.all(cmds == cmds[:, :1])
     assert len(np.unique(cmds[:, 0])) == cmds.shape[0]
+
+
+def _noisy_commands(gains, n=2000, seed=1):
+    loop = TangentialLoop(1.0, 0.05, 10.0, gains)
+    loop.start(0.0)
+    rng = np.random.default_rng(seed)
+    cmds = []
+    for i in range(n):
+        t = i * DT
+        if i % 50 == 0:
+            loop.observe(rng.normal(loop.reference(t)[0], 0.005), rng.normal(0, 0.005), t - 0.05)
+        cmds.append(loop.update(t))
+    return np.array(cmds)
+
+
+def test_smoothed_command_ramps_from_one_update_to_the_next():
+    """smooth: the 10 Hz values are the same as the held loop's, each reached one period later by a
+    linear ramp from the previous one (no step in the servo rate)."""
+    held = _noisy_commands(TangentialGains(smooth=False))
+    smooth = _noisy_commands(TangentialGains(smooth=True))
+    targets = held[::50]  # the value computed at each update
+    np.testing.assert_allclose(smooth[50::50], targets[:-1], atol=1e-12)  # reached one period later
+    for k in range(1, len(targets) - 1):  # linear in between
+        seg = smooth[50 * k : 50 * (k + 1) + 1]
+        w = np.arange(51)[:, None] / 50.0
+        np.testing.assert_allclose(seg, targets[k - 1] + w * (targets[k] - targets[k - 1]), atol=1e-12)
+    assert np.max(np.abs(np.diff(smooth[:, 0]))) <= np.max(np.abs(np.diff(targets[:, 0]))) / 50 + 1e-12
+    assert np.max(np.abs(np.diff(held[:, 0]))) > 10 * np.max(np.abs(np.diff(smooth[:, 0])))
 
 
 def test_tracks_a_stroke_from_noisy_delayed_estimates():
@@ -144,7 +172,7 @@ def test_stuck_pad_winds_at_the_feedforward_speed_then_the_reference_restarts_at
     above the feedforward (no catch-up of the growing lag); once the pad is seen 2 cm on, the
     reference restarts there with its ramp."""
     V = 0.05
-    loop = TangentialLoop(0.8, V, 10.0, TangentialGains(gain=1.0, ramp_time=1.0))
+    loop = TangentialLoop(0.8, V, 10.0, TangentialGains(gain=1.0, ramp_time=1.0, breakaway_shift=False))
     loop.observe(0.0, 0.0, -0.05)
     loop.start(0.0)
     t = 0.0
@@ -168,3 +196,51 @@ def test_stuck_pad_winds_at_the_feedforward_speed_then_the_reference_restarts_at
         free.observe(0.0, 0.0, k * 0.1 - 0.05)
         v_free, _ = free.update(k * 0.1)
     assert v_free == pytest.approx(2 * V)
+
+
+def _stuck_then_break_away(gains, t_stuck=6.0, s_break=0.03):
+    loop = TangentialLoop(0.8, 0.05, 10.0, gains)
+    loop.observe(0.0, 0.0, -0.05)
+    loop.start(0.0)
+    t = 0.0
+    while t < t_stuck:
+        loop.observe(0.0, 0.0, t - 0.05)
+        loop.update(t)
+        t += loop.period
+    loop.observe(s_break, 0.0, t - 0.05)
+    loop.update(t)
+    return loop, t
+
+
+def test_break_away_shift_keeps_the_reference_speed():
+    """breakaway_shift: at break-away the reference is moved back onto the pad (at the estimate's
+    capture time) and keeps its speed profile, so the servos do not stop with the boom wound up."""
+    loop, t = _stuck_then_break_away(TangentialGains(gain=1.0, ramp_time=1.0, breakaway_shift=True))
+    assert loop.reference(t - 0.05)[0] == pytest.approx(0.03)
+    assert loop.reference(t)[1] == pytest.approx(0.05)  # still cruising
+    assert loop.update(t + loop.period)[0] == pytest.approx(0.05, abs=0.01)
+    # without the shift the reference restarts from rest
+    old, t = _stuck_then_break_away(TangentialGains(gain=1.0, ramp_time=1.0, breakaway_shift=False))
+    assert old.reference(t)[1] == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("ahead", [0.05, 0.2, -0.03])
+def test_the_sweep_never_starts_by_pulling_the_pad_back(ahead):
+    """no_reverse: when the settle phase left the pad ahead of the (re)start point, the reference
+    starts at the pad (pulling it back would reverse its friction); behind it, or with a stale
+    estimate, at the resume point."""
+    loop = TangentialLoop(0.8, 0.05, 10.0)
+    loop.observe(ahead, 0.0, 9.95)
+    loop.start(10.0)
+    assert loop.reference(10.0)[0] == pytest.approx(max(ahead, 0.0))
+    v_t = [loop.update(10.0 + k * DT)[0] for k in range(200)]
+    if ahead > 0:
+        assert min(v_t) >= 0.0  # the pad is never driven backwards at the start
+    off = TangentialLoop(0.8, 0.05, 10.0, TangentialGains(no_reverse=False))
+    off.observe(ahead, 0.0, 9.95)
+    off.start(10.0)
+    assert off.reference(10.0)[0] == 0.0
+    stale = TangentialLoop(0.8, 0.05, 10.0)
+    stale.observe(ahead, 0.0, 5.0)
+    stale.start(10.0)
+    assert stale.reference(10.0)[0] == 0.0

@@ -46,31 +46,25 @@ def _run(name: str, perturbation: PlantPerturbation | None = None, tmp_factory=N
 
 #: acceptance criteria the current stack misses, with the figures measured (strict xfail: a fix
 #: turns them into failures, so this table must then shrink). See the issue-6 report.
-STICTION = (
-    "pad stiction on the soft boom: the sweep starts with the pad stuck while the servos wind the "
-    "boom up (tangential stiffness k/e^2 ~ 3 N/m at 8 m) and the normal force error peaks within the "
-    "first 50 ms of the sweep, before the anti-windup (control.tangential stick_hold) matters"
-)
 #: figures measured on the current plans (stances at 8.0 m, 3.2-3.7 m and 1.2 m reach) with
-#: ``python benchmarks/mission_figures.py`` (the same runs of :func:`_run`: WBC every 5th tick, seed 0)
+#: ``python benchmarks/mission_figures.py`` (the same runs of :func:`_run`: WBC every 5th tick, seed 0).
+#: The pad-stiction gaps (sweep-start peak, RMS per stroke, keep-out time) closed with the
+#: tangential loop's no-reverse start, break-away shift, smoothed command and K_p 0.5 (control.tangential).
 KNOWN_GAPS = {
-    ("vsat_strip", "peak"): "1.28 N at sweep start (1 N asked): " + STICTION,
-    ("tilted_row", "rms"): "0.242 N on K0001, 0.118 N on K0002 (0.15 N asked): " + STICTION,
-    ("tilted_row", "peak"): "1.23 N on K0001 at sweep start, 0.46 N on K0002 (1 N asked): " + STICTION,
+    ("tilted_row", "rms"): "K0001 0.117 N (0.15 N asked: met); K0002 is aborted before its sweep, so it "
+    "has no figure (see 'ran')",
+    ("tilted_row", "peak"): "K0001 0.71 N at sweep start (1 N asked: met); K0002 is aborted before its "
+    "sweep, so it has no figure (see 'ran')",
     ("tilted_row", "time"): "+13.7 % (10 % asked) when both strokes ran (stance at x 2.475): the boom "
     "preload unwind at lift-off (F_d/k_eq) and the approach bounces are not in planner.timing; from the "
     "stance the planner now picks (x 2.125) K0002 is aborted (see 'ran')",
     ("tilted_row", "ran"): "K0002 (top-down stroke at 3.7 m reach, boom yaw 0.03 rad, from the stance the "
     "planner picks since e59b20e) finds no contact within 0.3 m of approach and is aborted safely; "
-    "K0001 runs (RMS 0.24 N); cause: the boom move between the strokes (yaw -0.12 -> +0.21 rad) leaves the "
+    "K0001 runs (RMS 0.117 N); cause: the boom move between the strokes (yaw -0.12 -> +0.21 rad) leaves the "
     "lightly damped yaw bending mode (k 200 N m/rad at 3.6 m, period ~2 s, zeta 0.05) swinging the pad "
     "+-0.5 m across a 0.25 m face, and the approach starts before it has settled, so the pad passes "
     "the face plane beside the face",
     ("tilted_row", "coverage"): "0.50 of the plan: K0002 aborted (see 'ran')",
-    ("keepout_drive", "rms"): "0.83 N at 1.2 m reach: the stroke runs to its end (coverage 1.0) but the "
-    "pad sticks and slips along the stroke on the stiff short boom",
-    ("keepout_drive", "time"): "+16.8 %: the stick-slip re-approaches and the boom preload unwind at "
-    "lift-off (F_d/k_eq, not in planner.timing: its stroke rows carry no face normal)",
 }
 
 
