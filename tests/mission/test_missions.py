@@ -45,21 +45,13 @@ def _run(name: str, perturbation: PlantPerturbation | None = None, tmp_factory=N
 
 
 #: acceptance criteria the current stack misses, with the figures measured (strict xfail: a fix
-#: turns them into failures, so this table must then shrink). See the issue-6 report.
-STICTION = (
-    "pad stiction on the soft boom: the sweep starts with the pad stuck while the servos wind the "
-    "boom up (tangential stiffness k/e^2 ~ 3 N/m at 8 m) and the normal force error peaks within the "
-    "first 50 ms of the sweep, before the anti-windup (control.tangential stick_hold) matters"
-)
-#: figures measured on the current plans (stances at 8.0 m, 3.2-3.7 m and 1.2 m reach) with
-#: ``python benchmarks/mission_figures.py`` (the same runs of :func:`_run`: WBC every 5th tick, seed 0)
-KNOWN_GAPS = {
-    ("vsat_strip", "peak"): "1.23 N at sweep start (1 N asked): " + STICTION,
-    ("tilted_row", "rms"): "0.225 N on K0001, 0.141 N on K0002 (0.15 N asked): " + STICTION,
-    ("tilted_row", "peak"): "1.11 N on K0001 at sweep start, 0.69 N on K0002 (1 N asked): " + STICTION,
-    ("keepout_drive", "rms"): "0.32 N at 1.2 m reach: the stroke runs to its end (coverage 1.0) but the "
-    "pad sticks and slips along the stroke on the stiff short boom",
-}
+#: turns them into failures, so this table must then shrink). Empty: every criterion is met on the
+#: current plans (stances at 8.0 m, 3.2-3.7 m and 1.2 m reach; ``python benchmarks/mission_figures.py``
+#: prints the figures of the same runs as :func:`_run`: WBC every 5th tick, seed 0). The last gaps closed
+#: with the in-air alignment and the move ramps (sim.runner, sim.motion), the release in the time model
+#: (planner.timing) and the tangential loop's no-reverse start, break-away shift, smoothed command and
+#: K_p 0.5 (control.tangential).
+KNOWN_GAPS: dict[tuple[str, str], str] = {}
 
 
 def _known_gap(request, name: str, criterion: str) -> None:
