@@ -212,12 +212,16 @@ class MissionRunner:
         # The release threshold of LIFTOFF/RETRACT sits at least 5 sigma of the force noise above
         # zero: at 0.1 F_d = 0.1 N (F_d = 1 N, sigma = 0.05 N) a single noisy sample resets the
         # "released" count and the lift-off never ends (it aborts after 1.5 m).
+        # Contact counts as lost below the same threshold: a force that dips to 0.4 N while it builds up
+        # at 2 N (the soft boom's bending mode rings after the touch) is still contact, which the
+        # admittance handles; only a real separation re-approaches.
         release = min(0.25, max(0.1, 5.0 * self.robot.force_noise / self.mission.force))
         self.phase_config = PhaseConfig(
             approach_speed=timing.APPROACH_SPEED,
             liftoff_speed=timing.LIFT_SPEED,
             liftoff_distance=timing.APPROACH_STANDOFF,
             release_fraction=release,
+            loss_fraction=release,
         )
 
     # ------------------------------------------------------------------ ticking
