@@ -328,6 +328,35 @@ class Plant:
         self._wheel_of_geom = {int(g): i for i, g in enumerate(self.wheel_geoms)}
         self._ancestors = self._ancestor_chain(self.body["pitch_flex"])
         self._ext_mass = math.nan
+        # Views into MuJoCo's fixed buffers and plain-float constants for the per-step code (a MuJoCo
+        # attribute access or a dict look-up per step costs more than the arithmetic it feeds).
+        d = self.data
+        self._dt = float(m.opt.timestep)
+        self._qpos = d.qpos
+        self._ctrl = d.ctrl
+        pad = self.body["pad"]
+        self._pad = pad
+        self._pad_xfrc = d.xfrc_applied[pad]
+        self._pad_xpos = d.xpos[pad]
+        self._pad_xmat = d.xmat[pad]
+        self._base_xmat = d.xmat[self._base_body]
+        self._wrist_xmat = d.site_xmat[self._wrist_site]
+        self._sensordata = d.sensordata
+        self._object_velocity = mujoco.mj_objectVelocity
+        self._obj_body = mujoco.mjtObj.mjOBJ_BODY
+        self._mj_step = mujoco.mj_step
+        bf = self.body["pitch_flex"]
+        self._boom_mass = m.body_mass[bf : bf + 1]
+        self._boom_ipos = m.body_ipos[bf]
+        self._boom_inertia = m.body_inertia[bf]
+        # the boom body's ancestors and the world: their subtree masses follow the boom's
+        self._subtree_idx = np.array([*self._ancestors, 0], dtype=np.intp)
+        self._subtree = m.body_subtreemass
+        self._damping = m.dof_damping
+        self._flex_dofs = (self.dadr["pitch_flex"], self.dadr["yaw_flex"])
+        # integer index arrays: the fastest fancy index (returns a copy)
+        self._servo_q_index = np.array(self._servo_adr, dtype=np.intp)
+        self._base_q_index = np.array(self._base_adr, dtype=np.intp)
         # panel geometry for the contact law (plain floats: this runs at every physics step)
         self._pad_r = 0.5 * self.robot.pad_width
         self._cos_wrist = math.cos(self.robot.wrist_alignment)
@@ -352,18 +381,18 @@ class Plant:
         self.intrusions = 0
         self._vel6 = np.zeros(6)
         # drive and servo references
-        self.base_ref = np.array(base_pose, dtype=float)
-        self.base_cmd = np.zeros(2)  # (v, ω) commanded
+        # (plain float lists: they are integrated at every physics step)
+        self.base_ref = [float(v) for v in base_pose]  # drive position references (x, y, yaw)
+        self.base_cmd = (0.0, 0.0)  # (v, ω) commanded
         self._base_vel = [0.0, 0.0]  # (v, ω) the drive realises (acceleration-limited)
         lo, hi = self.robot.joint_lower, self.robot.joint_upper
         self.q_lo, self.q_hi = np.array(lo), np.array(hi)
         self._q_lo_list, self._q_hi_list = self.q_lo.tolist(), self.q_hi.tolist()
         q0 = np.array([0.0, 0.0, lo[2]] if q0 is None else q0, dtype=float)
-        self.q_ref = np.clip(q0, self.q_lo, self.q_hi)
-        self.qdot_ref = np.zeros(3)
-        self._qdot_eff = np.zeros(3)
+        self.q_ref = np.clip(q0, self.q_lo, self.q_hi).tolist()  # servo position references
+        self.qdot_ref = [0.0, 0.0, 0.0]  # commanded servo rates
+        self._qdot_eff = [0.0, 0.0, 0.0]  # servo rates realised (acceleration-limited)
         self._servo_acc = self.config.servo_accel
-        d = self.data
         d.qpos[self.qadr["yaw_servo"]] = self.q_ref[0]
         d.qpos[self.qadr["pitch_servo"]] = self.q_ref[1]
         d.qpos[self.qadr["ext"]] = self.q_ref[2]
@@ -375,7 +404,7 @@ class Plant:
         self.anchor = None  # stiction anchor (3,) on the face
         self.sliding = False
         self.contact_normal_force = 0.0  # [N]
-        self.contact_tangential_force = np.zeros(3)  # [N]
+        self._ft = (0.0, 0.0, 0.0)  # tangential contact force [N] (contact_tangential_force)
         self.contact_point = np.zeros(3)
         self.external_tip_force = np.zeros(3)  # [N] extra push at the pad (tests)
         self.time = 0.0  # plant time [s] (excludes settling)
@@ -402,26 +431,28 @@ class Plant:
         here too (``mj_setConst`` is not needed). The passive springs' damping
         follows the boom's inertia about the pivot.
         """
-        ext = float(self.data.qpos[self._ext_adr])
+        ext = float(self._qpos[self._ext_adr])
         if abs(ext - self._ext_mass) < 1e-4:
             return
-        m, r = self.model, self.robot
-        b = self.body["pitch_flex"]
+        r = self.robot
         mass = max(r.linear_density * ext, LINK_MASS)
-        dm = mass - float(m.body_mass[b])
-        m.body_mass[b] = mass
-        m.body_ipos[b] = (0.5 * ext, 0.0, 0.0)
+        bm = self._boom_mass
+        dm = mass - float(bm[0])
+        bm[0] = mass
+        ip = self._boom_ipos
+        ip[0], ip[1], ip[2] = 0.5 * ext, 0.0, 0.0
         i_perp = mass * ext**2 / 12.0 + 1e-6
-        m.body_inertia[b] = (1e-6, i_perp, i_perp)
-        for a in self._ancestors:
-            m.body_subtreemass[a] += dm
-        m.body_subtreemass[0] += dm
+        bi = self._boom_inertia
+        bi[0], bi[1], bi[2] = 1e-6, i_perp, i_perp
+        self._subtree[self._subtree_idx] += dm  # the boom's ancestors and the world (distinct indices)
         # structural damping of the lumped springs: zeta * 2 sqrt(k I), I about the pivot
         inertia = r.linear_density * ext**3 / 3.0 + r.tip_mass * ext**2
-        zeta = self.config.structural_damping
-        m.dof_damping[self.dadr["pitch_flex"]] = 2.0 * zeta * math.sqrt(r.pitch_stiffness * inertia)
-        m.dof_damping[self.dadr["yaw_flex"]] = 2.0 * zeta * math.sqrt(r.yaw_stiffness * inertia)
         cfg = self.config
+        zeta = cfg.structural_damping
+        dp, dy = self._flex_dofs
+        dmp = self._damping
+        dmp[dp] = 2.0 * zeta * math.sqrt(r.pitch_stiffness * inertia)
+        dmp[dy] = 2.0 * zeta * math.sqrt(r.yaw_stiffness * inertia)
         ang = cfg.servo_torque_reserve / max(inertia, 1e-9)
         lin = cfg.servo_force_reserve / max(r.tip_mass, 1e-3)
         self._servo_acc = (
@@ -469,48 +500,60 @@ class Plant:
 
         Held until the next call. The servo references stop at the joint limits.
         """
-        self.base_cmd = np.array([float(v), float(omega)])
-        self.qdot_ref = np.asarray(qdot_boom, dtype=float).copy()
+        if isinstance(qdot_boom, np.ndarray):
+            qdot_boom = qdot_boom.tolist()
+        q0, q1, q2 = qdot_boom
+        self.base_cmd = (float(v), float(omega))
+        self.qdot_ref = [float(q0), float(q1), float(q2)]
 
     def _integrate_refs(self, dt: float) -> None:
+        """Advance the drive and servo references by ``dt`` [s] and write the actuator controls."""
         acc_v, acc_w = self.config.drive_accel
         bv = self._base_vel
-        dv = float(self.base_cmd[0]) - bv[0]
-        dw = float(self.base_cmd[1]) - bv[1]
-        bv[0] += max(-acc_v * dt, min(acc_v * dt, dv))
-        bv[1] += max(-acc_w * dt, min(acc_w * dt, dw))
-        v, w = bv[0], bv[1]
+        cv, cw = self.base_cmd
+        v, w = bv
+        dv, dw = cv - v, cw - w
+        v += max(-acc_v * dt, min(acc_v * dt, dv))
+        w += max(-acc_w * dt, min(acc_w * dt, dw))
+        bv[0], bv[1] = v, w
         br = self.base_ref
-        psi = float(br[2])
-        br[0] += dt * v * math.cos(psi)
-        br[1] += dt * v * math.sin(psi)
-        br[2] += dt * w
-        # plain floats in, the arrays written back once (the same arithmetic as element-wise)
-        q, qd, eff = self.q_ref.tolist(), self.qdot_ref.tolist(), self._qdot_eff.tolist()
-        lo, hi = self._q_lo_list, self._q_hi_list
-        acc = self._servo_acc
-        for i in range(3):
-            a = acc[i] * dt
-            e = eff[i]
-            e += max(-a, min(a, qd[i] - e))
-            x = q[i] + dt * e
-            if x < lo[i]:
-                x, e = lo[i], 0.0
-            elif x > hi[i]:
-                x, e = hi[i], 0.0
-            q[i] = x
-            eff[i] = e
-        self.q_ref[:] = q
-        self._qdot_eff[:] = eff
+        bx, by, psi = br
+        bx += dt * v * math.cos(psi)
+        by += dt * v * math.sin(psi)
+        psi += dt * w
+        br[0], br[1], br[2] = bx, by, psi
+        # the three servos, written out (acceleration-limited rate, reference stopped at the limits)
+        q0, q1, q2 = self.q_ref
+        d0, d1, d2 = self.qdot_ref
+        e0, e1, e2 = self._qdot_eff
+        (l0, l1, l2), (h0, h1, h2) = self._q_lo_list, self._q_hi_list
+        a0, a1, a2 = self._servo_acc
+        a0, a1, a2 = a0 * dt, a1 * dt, a2 * dt
+        e0 += max(-a0, min(a0, d0 - e0))
+        e1 += max(-a1, min(a1, d1 - e1))
+        e2 += max(-a2, min(a2, d2 - e2))
+        q0, q1, q2 = q0 + dt * e0, q1 + dt * e1, q2 + dt * e2
+        if q0 < l0:
+            q0, e0 = l0, 0.0
+        elif q0 > h0:
+            q0, e0 = h0, 0.0
+        if q1 < l1:
+            q1, e1 = l1, 0.0
+        elif q1 > h1:
+            q1, e1 = h1, 0.0
+        if q2 < l2:
+            q2, e2 = l2, 0.0
+        elif q2 > h2:
+            q2, e2 = h2, 0.0
+        self.q_ref = [q0, q1, q2]
+        self._qdot_eff = [e0, e1, e2]
+        # the controls (_apply_controls), from the floats at hand
+        self._ctrl[:] = (bx, by, psi, v * math.cos(psi), v * math.sin(psi), w, q0, q1, q2, e0, e1, e2)
 
     def _apply_controls(self) -> None:
-        c = self.data.ctrl
         psi = self.base_ref[2]
         v, w = self._base_vel
-        c[0:3] = self.base_ref
-        c[3:6] = (v * math.cos(psi), v * math.sin(psi), w)
-        c[6:9] = self.q_ref
-        c[9:12] = self._qdot_eff
+        self._ctrl[:] = (*self.base_ref, v * math.cos(psi), v * math.sin(psi), w, *self.q_ref, *self._qdot_eff)
 
     # ------------------------------------------------------------ contact law
     def _contact_wrench(self) -> None:
@@ -520,17 +563,14 @@ class Plant:
         face rectangle (grown by half the pad width); a pad that reaches the inside of a panel
         from its side or back is counted in :attr:`intrusions` and gets no force.
         """
-        d = self.data
-        b = self.body["pad"]
-        xf = d.xfrc_applied[b]
+        xf = self._pad_xfrc
         ex = self.external_tip_force
-        xf[0], xf[1], xf[2] = ex[0], ex[1], ex[2]
-        xf[3] = xf[4] = xf[5] = 0.0
+        ex0, ex1, ex2 = float(ex[0]), float(ex[1]), float(ex[2])
         self.contact_normal_force = 0.0
         if not self._panel_data:
+            xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
             return
-        pos = d.xpos[b]
-        px, py, pz = float(pos[0]), float(pos[1]), float(pos[2])
+        px, py, pz = self._pad_xpos.tolist()
         hit = -1
         best = -1e9
         r = self._pad_r
@@ -561,17 +601,20 @@ class Plant:
             self.contact_panel = -1
             self.anchor = None
             self.sliding = False
+            xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
             return
         pd = self._panel_data[hit]
         nx, ny, nz = pd[3], pd[4], pd[5]
-        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_BODY, b, self._vel6, 0)
-        vx, vy, vz = float(self._vel6[3]), float(self._vel6[4]), float(self._vel6[5])
+        vel = self._vel6
+        self._object_velocity(self.model, self.data, self._obj_body, self._pad, vel, 0)
+        _, _, _, vx, vy, vz = vel.tolist()
         # alignment of the boom axis with the inward normal (the self-aligning wrist's range)
-        xm = d.xmat[b]
+        xm = self._pad_xmat
         cos_align = -(float(xm[0]) * nx + float(xm[3]) * ny + float(xm[6]) * nz)
         if cos_align < self._cos_wrist:
             self.contact_panel = -1
             self.anchor = None
+            xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
             return
         pen = -best
         vn = vx * nx + vy * ny + vz * nz
@@ -580,6 +623,7 @@ class Plant:
         self.last_panel = hit
         if fn <= 0.0:
             self.anchor = None
+            xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
             return
         if self.anchor is None:
             self.anchor = [px, py, pz]
@@ -608,31 +652,34 @@ class Plant:
             ks = cfg.shear_stiffness
             self.anchor = [px + fx / ks, py + fy / ks, pz + fz / ks]
         self.contact_normal_force = fn
-        self.contact_tangential_force = np.array([fx, fy, fz])
-        xf[0] += fn * nx + fx
-        xf[1] += fn * ny + fy
-        xf[2] += fn * nz + fz
+        self._ft = (fx, fy, fz)
+        xf[:] = (ex0 + (fn * nx + fx), ex1 + (fn * ny + fy), ex2 + (fn * nz + fz), 0.0, 0.0, 0.0)
+
+    @property
+    def contact_tangential_force(self) -> np.ndarray:
+        """Tangential (friction) force of the last contact on the pad, site frame [N] (3,)."""
+        return np.array(self._ft)
 
     # -------------------------------------------------------------- stepping
     def step(self, duration: float | None = None) -> None:
         """Advance the plant by ``duration`` [s] (default one MuJoCo step) under the held commands."""
-        dt = self.model.opt.timestep
+        dt = self._dt
         n = 1 if duration is None else max(1, int(round(duration / dt)))
-        m, d = self.model, self.data
+        m, d, qpos, ext_adr, mj_step = self.model, self.data, self._qpos, self._ext_adr, self._mj_step
         for _ in range(n):
-            self.update_boom_mass()
-            self._integrate_refs(dt)
-            self._apply_controls()
+            if not abs(float(qpos[ext_adr]) - self._ext_mass) < 1e-4:  # update_boom_mass's own test
+                self.update_boom_mass()
+            self._integrate_refs(dt)  # (writes the controls)
             self._contact_wrench()
-            mujoco.mj_step(m, d)
+            mj_step(m, d)
             self.time += dt
-        if not math.isfinite(float(d.qpos.sum())):  # a nan or inf anywhere makes the sum non-finite
+        if not math.isfinite(sum(qpos.tolist())):  # a nan or inf anywhere makes the sum non-finite
             raise PlantError(f"the plant state became non-finite at t = {self.time:.3f} s")
 
     # -------------------------------------------------------------- readings
     def servo_q(self) -> np.ndarray:
         """Servo-side boom joints ``[yaw, pitch, ext]`` (what the encoders read)."""
-        return self.data.qpos[self._servo_adr]
+        return self._qpos[self._servo_q_index]
 
     def deflection(self) -> np.ndarray:
         """Spring deflections ``(δ_yaw, δ_pitch)`` [rad]."""
@@ -641,12 +688,16 @@ class Plant:
 
     def base_pose(self) -> np.ndarray:
         """Planar base pose ``(x, y, yaw)`` from the drive joints [m, m, rad]."""
-        return self.data.qpos[self._base_adr]
+        return self._qpos[self._base_q_index]
 
     def base_tilt(self) -> float:
         """Angle between the base ``z`` axis and the vertical [rad]."""
-        zz = float(self.data.xmat[self._base_body, 8])
+        zz = float(self._base_xmat[8])
         return math.acos(min(1.0, max(-1.0, zz)))
+
+    def base_up_z(self) -> float:
+        """``z`` component of the base's ``z`` axis, ``cos`` of :meth:`base_tilt` [1] (cheaper)."""
+        return float(self._base_xmat[8])
 
     def pad_position(self) -> np.ndarray:
         """True pad contact point (site frame) [m]."""
@@ -706,6 +757,30 @@ class Plant:
         wy = float(r[3]) * fx + float(r[4]) * fy + float(r[5]) * fz
         wz = float(r[6]) * fx + float(r[7]) * fy + float(r[8]) * fz
         return -(wx * nx + wy * ny + wz * nz)
+
+    def wrist_readout(self) -> tuple[float, float, float, float, float, float, float]:
+        """:meth:`wrist_force_xyz`, :meth:`sensor_normal_force` and :meth:`pad_normal_xyz` in one read-out
+        (the same arithmetic; the control tick's sensor read).
+
+        Returns:
+            ``(w_x, w_y, w_z, f_n, n_x, n_y, n_z)``: the wrist force in the site frame [N], the
+            compressive force along the pad axis [N] and the pad axis (unit).
+        """
+        a = self.sensor_adr
+        fx, fy, fz = self._sensordata[a : a + 3].tolist()
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = self._wrist_xmat.tolist()
+        wx = r0 * fx + r1 * fy + r2 * fz
+        wy = r3 * fx + r4 * fy + r5 * fz
+        wz = r6 * fx + r7 * fy + r8 * fz
+        k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
+        if k >= 0:
+            pd = self._panel_data[k]
+            nx, ny, nz = pd[3], pd[4], pd[5]
+            return wx, wy, wz, -(wx * nx + wy * ny + wz * nz), nx, ny, nz
+        # pad axis = boom axis reversed (the sensor's frame for the force, the pad body's for the axis)
+        fn = -(wx * -r0 + wy * -r3 + wz * -r6)
+        pm = self._pad_xmat
+        return wx, wy, wz, fn, -float(pm[0]), -float(pm[3]), -float(pm[6])
 
     def wheel_loads(self) -> np.ndarray:
         """Normal contact force on each wheel (fl, fr, rl, rr) [N]."""

@@ -43,7 +43,8 @@ class Readings:
         force_age: time since the last force reading that arrived [s].
         wrist_force: the 6-axis sensor's force, rotated to the site frame and signed as the force
             of the face on the pad (3,) [N] (noise on every axis), or ``None`` (dropout).
-        tip: latest delivered vision estimate of the pad position (3,) [m], or ``None`` before the first.
+        tip: latest delivered vision estimate of the pad position (3,) [m], or ``None`` before the first
+            (read-only: the readings of the ticks until the next frame share it).
         tip_time: capture time of ``tip`` [s] (``nan`` before the first).
         tip_fresh: a new vision frame arrived this tick.
         q: servo-side boom joints ``[yaw, pitch, ext]`` [rad, rad, m].
@@ -69,6 +70,7 @@ class ForceSensor:
         self.rng = rng
         self.pert = perturbation
         self.last_time = -math.inf
+        self._dropouts = bool(perturbation.force_dropouts)  # (frozen: the check is skipped without any)
         # standard normals drawn in blocks: the same stream as one ``standard_normal(3)`` per reading
         self._buf: list[float] = []
         self._k = 0
@@ -85,15 +87,13 @@ class ForceSensor:
 
     def read(self, plant: Plant, t: float) -> tuple[float | None, float, np.ndarray | None]:
         """``(normal reading or None, age of the last reading [s], 3-D reading or None)`` at ``t``."""
-        if self.pert.in_dropout(t):
+        if self._dropouts and self.pert.in_dropout(t):
             return None, t - self.last_time, None
         self.last_time = t
         ex, ey, ez = self._noise3()
-        wx, wy, wz = plant.wrist_force_xyz()
+        wx, wy, wz, fn, nx, ny, nz = plant.wrist_readout()
         f3 = np.array([ex - wx, ey - wy, ez - wz])
-        nx, ny, nz = plant.pad_normal_xyz()
-        fn = plant.sensor_normal_force() + (ex * nx + ey * ny + ez * nz)
-        return fn, 0.0, f3
+        return fn + (ex * nx + ey * ny + ez * nz), 0.0, f3
 
 
 class VisionSensor:
@@ -119,6 +119,7 @@ class VisionSensor:
         fresh = False
         while self.pending and t + eps >= self.pending[0][0] + self.latency:
             self.tip_time, self.tip = self.pending.popleft()
+            self.tip.flags.writeable = False  # handed out as is until the next frame
             fresh = True
         return self.tip, self.tip_time, fresh
 
@@ -150,7 +151,7 @@ class SensorSuite:
             force=f,
             force_age=age,
             wrist_force=f3,
-            tip=None if tip is None else tip.copy(),
+            tip=tip,
             tip_time=tip_t,
             tip_fresh=fresh,
             q=p.servo_q(),
