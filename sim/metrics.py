@@ -59,19 +59,24 @@ class StrokeStats:
         self.events: list[dict] = []
 
     def add(self, t: float, force: float, in_sweep: bool) -> None:
-        self.max_force = max(self.max_force, force)
+        """One control tick's true contact force [N] at mission time ``t`` [s]."""
+        if force > self.max_force:  # (= max(self.max_force, force), cheaper: runs every tick)
+            self.max_force = force
         if not in_sweep:
             return
         if self.sweep_t0 is None:
             self.sweep_t0 = t
-        e = force - self.fd
+        fd = self.fd
+        e = force - fd
         self.sweep_sq += e * e
         self.sweep_n += 1
         self.sweep_sum += force
-        self.sweep_contact += force > 0.5 * self.fd
-        self.max_abs_err = max(self.max_abs_err, abs(e))
-        if t - self.sweep_t0 <= SWEEP_START_WINDOW:
-            self.start_peak = max(self.start_peak, abs(e))
+        self.sweep_contact += force > 0.5 * fd
+        ae = abs(e)
+        if ae > self.max_abs_err:
+            self.max_abs_err = ae
+        if ae > self.start_peak and t - self.sweep_t0 <= SWEEP_START_WINDOW:
+            self.start_peak = ae
 
     def event(self, t: float, name: str, detail: str = "") -> None:
         self.events.append({"t": round(float(t), 4), "event": name, "detail": detail})

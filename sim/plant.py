@@ -553,7 +553,8 @@ class Plant:
     def _apply_controls(self) -> None:
         psi = self.base_ref[2]
         v, w = self._base_vel
-        self._ctrl[:] = (*self.base_ref, v * math.cos(psi), v * math.sin(psi), w, *self.q_ref, *self._qdot_eff)
+        vx, vy = v * math.cos(psi), v * math.sin(psi)
+        self._ctrl[:] = (*self.base_ref, vx, vy, w, *self.q_ref, *self._qdot_eff)
 
     # ------------------------------------------------------------ contact law
     def _contact_wrench(self) -> None:

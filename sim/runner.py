@@ -202,45 +202,48 @@ class MissionRunner:
     def _step(self, phase: str, v: float, w: float, qdot, fd: float = math.nan, vn: float = 0.0) -> Readings:
         """Command, advance the plant one control tick, read the sensors, log and measure."""
         p = self.plant
-        qdot = np.asarray(qdot, dtype=float)
         p.command(v, w, qdot)
         p.step(self.dt)
-        self.t += self.dt
-        self.tick += 1
-        r = self.sensors.read(self.t)
+        self.t = t = self.t + self.dt
+        self.tick = tick = self.tick + 1
+        r = self.sensors.read(t)
         self.readings = r
         f_true = p.contact_normal_force
-        self.max_force = max(self.max_force, f_true)
+        if f_true > self.max_force:
+            self.max_force = f_true
         in_sweep = phase == "sweep"
-        if self.cur is not None:
-            self.cur.add(self.t, f_true, in_sweep)
+        cur = self.cur
+        if cur is not None:
+            cur.add(t, f_true, in_sweep)
             if in_sweep:
-                e = f_true - self.cur.fd
+                e = f_true - cur.fd
                 self.sweep_sq += e * e
                 self.sweep_n += 1
-            if p.contact_panel >= 0 and f_true > 0.5 * self.cur.fd and self.tick % 5 == 0:
+            if p.contact_panel >= 0 and f_true > 0.5 * cur.fd and tick % 5 == 0:
                 self._mark_coverage(p)
-        log_now = self.tick % LOG_EVERY == 0
-        if log_now:
+        # the tilt (an acos) only where it is logged or could exceed the tip-over limit (cos is
+        # decreasing: well above cos(limit) the tilt is below it)
+        tipped = p.config.tilt_tipped
+        tilt = p.base_tilt() if p.base_up_z() < math.cos(tipped) + 1e-6 else 0.0
+        if tick % LOG_EVERY == 0:
             wl = p.wheel_loads()
             self.min_wheel = min(self.min_wheel, float(wl.min()))
-        tilt = p.base_tilt()
-        if log_now:
+            tilt = p.base_tilt()
             L = self.log
-            L["t"].append(self.t)
+            L["t"].append(t)
             L["force"].append(math.nan if r.force is None else r.force)
             L["force_true"].append(f_true)
             L["force_desired"].append(fd)
             L["phase"].append(PH[phase])
             L["stroke"].append(self.stroke_index)
             L["q"].append(r.q)
-            L["qdot_cmd"].append(np.concatenate([[v, w], qdot]))
+            L["qdot_cmd"].append(np.concatenate([[v, w], np.asarray(qdot, dtype=float)]))
             L["tip"].append(np.full(3, math.nan) if r.tip is None else r.tip)
             L["base"].append(p.base_pose())
             L["wheel_loads"].append(wl)
             L["vn_cmd"].append(vn)
             L["tilt"].append(tilt)
-        if tilt > p.config.tilt_tipped and not self.tipped:
+        if tilt > tipped and not self.tipped:
             self.tipped = True
             self._event("tipped", f"base tilt {math.degrees(tilt):.1f} deg")
             raise MissionAbort
