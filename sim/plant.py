@@ -508,30 +508,38 @@ class Plant:
 
     def _integrate_refs(self, dt: float) -> None:
         """Advance the drive and servo references by ``dt`` [s] and write the actuator controls."""
-        acc_v, acc_w = self.config.drive_accel
         bv = self._base_vel
         cv, cw = self.base_cmd
         v, w = bv
-        dv, dw = cv - v, cw - w
-        v += max(-acc_v * dt, min(acc_v * dt, dv))
-        w += max(-acc_w * dt, min(acc_w * dt, dw))
-        bv[0], bv[1] = v, w
         br = self.base_ref
         bx, by, psi = br
-        bx += dt * v * math.cos(psi)
-        by += dt * v * math.sin(psi)
-        psi += dt * w
-        br[0], br[1], br[2] = bx, by, psi
-        # the three servos, written out (acceleration-limited rate, reference stopped at the limits)
+        if v != 0.0 or w != 0.0 or cv != 0.0 or cw != 0.0:  # (standing still the references stay put)
+            acc_v, acc_w = self.config.drive_accel
+            dv, dw = cv - v, cw - w
+            v += max(-acc_v * dt, min(acc_v * dt, dv))
+            w += max(-acc_w * dt, min(acc_w * dt, dw))
+            bv[0], bv[1] = v, w
+            bx += dt * v * math.cos(psi)
+            by += dt * v * math.sin(psi)
+            psi += dt * w
+            br[0], br[1], br[2] = bx, by, psi
+        # the three servos, written out (acceleration-limited rate, reference stopped at the limits);
+        # e += max(-a, min(a, d - e)) as comparisons, with min's and max's tie and NaN behaviour
         q0, q1, q2 = self.q_ref
         d0, d1, d2 = self.qdot_ref
         e0, e1, e2 = self._qdot_eff
         (l0, l1, l2), (h0, h1, h2) = self._q_lo_list, self._q_hi_list
         a0, a1, a2 = self._servo_acc
         a0, a1, a2 = a0 * dt, a1 * dt, a2 * dt
-        e0 += max(-a0, min(a0, d0 - e0))
-        e1 += max(-a1, min(a1, d1 - e1))
-        e2 += max(-a2, min(a2, d2 - e2))
+        x = d0 - e0
+        x = x if x < a0 else a0
+        e0 += x if x > -a0 else -a0
+        x = d1 - e1
+        x = x if x < a1 else a1
+        e1 += x if x > -a1 else -a1
+        x = d2 - e2
+        x = x if x < a2 else a2
+        e2 += x if x > -a2 else -a2
         q0, q1, q2 = q0 + dt * e0, q1 + dt * e1, q2 + dt * e2
         if q0 < l0:
             q0, e0 = l0, 0.0

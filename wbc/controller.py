@@ -179,6 +179,9 @@ class WholeBodyController:
         self._p2_rows: list[np.ndarray] = []
         self._p2_w: list[float] = []
         self._p2_lin_all = np.zeros((5, 0))
+        self._p2_tasks: tuple[Task, ...] = ()
+        self._p2_const = False  # every task of _p2_tasks is constant: P2 and q2 are kept as they are
+        self._q2 = np.zeros(5)
         self._zeros5 = np.zeros(5)
         self.last_linearisation: CopLinearisation | None = None
         self.last_state: RobotState | None = None
@@ -308,30 +311,18 @@ class WholeBodyController:
         slack = stab.fill(lin, G, h)
         margin_now = stab.margin + min(slack)
         bounds = self.joint_limits.fill(q_servo, lb, ub, self.velocity_limits)
-        # priority-2 objective; P2 is rebuilt only when a task's row matrix object or weight changes
-        rows_a, rows_b, weights = [], [], []
-        for task in secondary:
-            a, b = task.compute(ctx)
-            rows_a.append(a)
-            rows_b.append(b)
-            weights.append(task.weight)
-        if (
-            weights != self._p2_w
-            or len(rows_a) != len(self._p2_rows)
-            or not all(map(operator.is_, rows_a, self._p2_rows))
-        ):
-            p2 = self.regularisation * self._eye
-            self._p2_lin = []
-            for a, w in zip(rows_a, weights, strict=True):
-                p2 = p2 + w * (a.T @ a)
-                self._p2_lin.append(-w * a.T)
-            # q2 = sum_k -w_k A_k^T b_k as one product: [-w_1 A_1^T, ...] @ [b_1; ...]
-            self._p2_lin_all = np.ascontiguousarray(
-                np.hstack(self._p2_lin) if self._p2_lin else np.zeros((5, 0))
-            )
-            self._p2, self._p2_rows, self._p2_w = p2, rows_a, weights  # (keeps the arrays alive: ids stay)
-        p2 = self._p2
-        q2 = np.dot(self._p2_lin_all, _concatenate(rows_b)) if rows_b else self._zeros5
+        # priority-2 objective; P2 is rebuilt only when a task's row matrix object or weight changes,
+        # and P2, q2 are kept as they are while the same constant tasks (Task.constant) come back
+        hit = self._p2_const and len(secondary) == len(self._p2_tasks)
+        if hit:
+            for task, task0, w0 in zip(secondary, self._p2_tasks, self._p2_w, strict=True):
+                if task is not task0 or task.weight != w0:
+                    hit = False
+                    break
+        if hit:
+            p2, q2 = self._p2, self._q2
+        else:
+            p2, q2 = self._secondary_objective(secondary, ctx)
         # 4. lexicographic solve
         if self._solve is self._backend and self.solver_name == "daqp":
             try:  # DAQP on its own arrays, G, h, lb, ub already written there
@@ -375,6 +366,37 @@ class WholeBodyController:
         return WbcResult(xs, achieved, True, reason, pred, margin_now, resid, self._delta, active)
 
     # ------------------------------------------------------------ helpers
+    def _secondary_objective(
+        self, secondary: Sequence[Task], ctx: TickContext
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(P2, q2)`` of the weighted secondary tasks at this tick (P2 cached by row identity)."""
+        rows_a, rows_b, weights = [], [], []
+        for task in secondary:
+            a, b = task.compute(ctx)
+            rows_a.append(a)
+            rows_b.append(b)
+            weights.append(task.weight)
+        if (
+            weights != self._p2_w
+            or len(rows_a) != len(self._p2_rows)
+            or not all(map(operator.is_, rows_a, self._p2_rows))
+        ):
+            p2 = self.regularisation * self._eye
+            self._p2_lin = []
+            for a, w in zip(rows_a, weights, strict=True):
+                p2 = p2 + w * (a.T @ a)
+                self._p2_lin.append(-w * a.T)
+            # q2 = sum_k -w_k A_k^T b_k as one product: [-w_1 A_1^T, ...] @ [b_1; ...]
+            self._p2_lin_all = np.ascontiguousarray(
+                np.hstack(self._p2_lin) if self._p2_lin else np.zeros((5, 0))
+            )
+            self._p2, self._p2_rows, self._p2_w = p2, rows_a, weights  # (keeps the arrays alive: ids stay)
+        q2 = np.dot(self._p2_lin_all, _concatenate(rows_b)) if rows_b else self._zeros5
+        self._p2_tasks = tuple(secondary)
+        self._p2_const = all(task.constant for task in secondary)
+        self._q2 = q2
+        return self._p2, q2
+
     def _cop_change(self, x: np.ndarray, lin: CopLinearisation) -> tuple[float, float]:
         """``dt · J_cop x`` [m]: the stability rows ``G x`` are ``(+c, -c, +d, -d)`` of it."""
         x0, x1, x2, x3, x4 = x.tolist()

@@ -59,10 +59,15 @@ class Task(ABC):
     Attributes:
         weight: weight inside priority 2 (ignored when the task is the top task).
         name: shown in diagnoses.
+        constant: ``compute`` returns the same two arrays at every tick, whatever the context, and
+            their contents never change (e.g. :class:`BaseHoldTask`): as a secondary task, the
+            controller then keeps its part of the priority-2 objective without calling ``compute``
+            again (a change of ``weight`` is still seen).
     """
 
     weight: float = 1.0
     name: str = "task"
+    constant: bool = False
 
     @abstractmethod
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
@@ -118,16 +123,19 @@ class TipVelocityTask(Task):
 _dot = np.dot
 _BASE_ROWS = np.array([[1.0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0]])
 _BOOM_ROWS = np.array([[0, 0, 1.0, 0, 0], [0, 0, 0, 1.0, 0], [0, 0, 0, 0, 1.0]])
+_BASE_ROWS.flags.writeable = _BOOM_ROWS.flags.writeable = False  # shared constants
 
 
 class BaseHoldTask(Task):
     """Keep the base still: ``v = 0, ω = 0``."""
 
     name = "base hold"
+    constant = True
 
     def __init__(self, weight: float = 1.0) -> None:
         self.weight = float(weight)
         self._b = np.zeros(2)
+        self._b.flags.writeable = False  # constant (see Task.constant)
 
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
         return _BASE_ROWS, self._b
