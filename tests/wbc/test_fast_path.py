@@ -247,3 +247,64 @@ def test_secondary_cache_follows_weights_and_new_row_arrays(robot):
         seen.append(r1.qdot)
     # the changes matter (otherwise the test could not see a stale cache)
     assert all(not np.allclose(seen[k], seen[k + 1], atol=1e-9) for k in range(4))
+
+
+
+class _ConstantRates(BaseHoldTask):
+    """A constant secondary task that competes with the base hold: fixed boom rates."""
+
+    name = "constant rates"
+    _A = np.array([[0, 0, 1.0, 0, 0], [0, 0, 0, 1.0, 0], [0, 0, 0, 0, 1.0]])
+    _r = np.array([0.02, -0.01, 0.03])
+
+    def compute(self, ctx):
+        return self._A, self._r
+
+
+class _VaryingHold(BaseHoldTask):
+    """Base hold declared non-constant: the controller recomputes it every tick (the reference path)."""
+
+    constant = False
+
+
+class _VaryingRates(_ConstantRates):
+    constant = False
+
+
+def test_constant_secondary_tasks_equal_recomputed_ones(robot, rng):
+    """Constant secondary tasks (P2, q2 kept between ticks) give bit-identical ticks to the same tasks
+    recomputed every tick, through weight changes, swapped task objects and list changes."""
+    fast, ref = WholeBodyController(robot, LUNAR_G), WholeBodyController(robot, LUNAR_G)
+    top = TipVelocityTask([-1, 0, 0], [0, 0, 1])
+    hold, hold_ref = BaseHoldTask(weight=1.0), _VaryingHold(weight=1.0)
+    rates, rates_ref = _ConstantRates(weight=1.0), _VaryingRates(weight=1.0)
+    assert hold.constant and rates.constant and not (hold_ref.constant or rates_ref.constant)
+    pose, q, f = (0.2, -0.1, 0.3), (0.1, 0.4, 5.0), (-2.0, 0.1, 0.0)
+    top.set_velocity((0.01, 0.02, 0.0))
+    sensed = SensedState(pose, q, f)
+    phases = []
+    for k in range(100):
+        if k == 20:
+            rates.weight = rates_ref.weight = 1e3
+        if k == 40:  # new constant task objects (same kind, other weights)
+            hold, hold_ref = BaseHoldTask(weight=1e-3), _VaryingHold(weight=1e-3)
+        if k == 60:  # a non-constant task joins
+            posture = BoomPostureTask(weight=10.0)
+        tasks = [hold, rates] if k < 60 else [hold, rates, posture]
+        tasks_ref = [hold_ref, rates_ref] if k < 60 else [hold_ref, rates_ref, posture]
+        if k >= 80:  # back to constant tasks only, the list shortened
+            tasks, tasks_ref = [rates], [rates_ref]
+        r1, r2 = fast.step(sensed, top, tasks), ref.step(sensed, top, tasks_ref)
+        assert r1.ok and r2.ok
+        assert np.array_equal(r1.qdot, r2.qdot) and r1.predicted_margin == r2.predicted_margin
+        if k % 20 == 19:
+            phases.append(r1.qdot)
+    # every change mattered (a stale cache would show as a phase equal to the previous one)
+    assert all(not np.allclose(phases[k], phases[k + 1], atol=1e-9) for k in range(4))
+
+
+def test_base_hold_rows_are_read_only():
+    a, b = BaseHoldTask().compute(None)
+    for arr in (a, b):
+        with pytest.raises(ValueError):
+            arr[0] = 1.0
