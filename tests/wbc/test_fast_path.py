@@ -249,7 +249,6 @@ def test_secondary_cache_follows_weights_and_new_row_arrays(robot):
     assert all(not np.allclose(seen[k], seen[k + 1], atol=1e-9) for k in range(4))
 
 
-
 class _ConstantRates(BaseHoldTask):
     """A constant secondary task that competes with the base hold: fixed boom rates."""
 
