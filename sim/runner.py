@@ -463,8 +463,8 @@ class MissionRunner:
     def _wbc_step(self, task: Task, force_world: np.ndarray):
         """One whole-body QP from the sensed values (odometry, encoders, measured force)."""
         r = self.readings
-        fw = np.asarray(force_world).tolist()
-        sensed = SensedState(tuple(r.base.tolist()), tuple(r.q.tolist()), tuple(fw))
+        fx, fy, fz = np.asarray(force_world).tolist()
+        sensed = SensedState(tuple(r.base.tolist()), tuple(r.q.tolist()), (fx, fy, fz))
         return self.wbc.step(sensed, task, self._secondary)
 
     def _stability_guard(self, ctx, force: float) -> str | None:

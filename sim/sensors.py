@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -33,9 +33,8 @@ from sim.plant import Plant
 _NOISE_BLOCK = 512
 
 
-@dataclass(frozen=True)
-class Readings:
-    """One control tick's sensor values.
+class Readings(NamedTuple):
+    """One control tick's sensor values (immutable; a named tuple: made at every control tick).
 
     Attributes:
         t: mission time [s].
@@ -146,14 +145,5 @@ class SensorSuite:
         p = self.plant
         f, age, f3 = self.force.read(p, t)
         tip, tip_t, fresh = self.vision.read(p, t)
-        return Readings(
-            t=t,
-            force=f,
-            force_age=age,
-            wrist_force=f3,
-            tip=tip,
-            tip_time=tip_t,
-            tip_fresh=fresh,
-            q=p.servo_q(),
-            base=p.base_pose(),
-        )
+        # t, force, force_age, wrist_force, tip, tip_time, tip_fresh, q, base (positional: cheaper)
+        return Readings(t, f, age, f3, tip, tip_t, fresh, p.servo_q(), p.base_pose())

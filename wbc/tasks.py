@@ -111,10 +111,13 @@ class TipVelocityTask(Task):
 
     def set_velocity(self, velocity: np.ndarray | tuple) -> None:
         """New ``[v_n, v_t, v_l]`` [m/s] (called every tick by the force and tangential loops)."""
-        v0, v1, v2 = (float(x) for x in velocity)
-        if not all(map(math.isfinite, (v0, v1, v2))):
+        v0, v1, v2 = velocity.tolist() if isinstance(velocity, np.ndarray) else velocity
+        v0, v1, v2 = float(v0), float(v1), float(v2)
+        # a finite sum has finite terms (a sum that overflows falls through to the term-wise check)
+        if not math.isfinite(v0 + v1 + v2) and not all(map(math.isfinite, (v0, v1, v2))):
             raise WbcError(f"tip velocity must be finite, got {velocity!r}")
-        self.velocity[0], self.velocity[1], self.velocity[2] = v0, v1, v2
+        v = self.velocity
+        v[0], v[1], v[2] = v0, v1, v2
 
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
         return _dot(self.frame, ctx.state.tip_jacobian), self.velocity  # np.dot: less overhead than @
