@@ -3,14 +3,22 @@
 Runs (1) the benchtop stroke (deploy, approach, settle, sweep, lift off) through the full stack --
 plant, sensors, stroke controller, whole-body QP every tick -- and reports the factor over the
 contact phases only; (2) the same with the QP every 5th tick; (3) the plant alone at 500 Hz; (4) a
-drive leg (pure pursuit, boom stowed). Last line: ``sim_speed realtime_factor=X`` with X the
-factor during sweeps with the full stack (the design's configuration).
+drive leg (pure pursuit, boom stowed). Each is run ``--repeats`` times, the four interleaved in
+every round so that they share the machine's background load alike; the figures are the medians,
+and the peers are also given as ratios to the main figure. The CPU share (this process's CPU time
+over its wall time in the full-stack runs) tells how much the machine's load took: at 100 % the
+wall figures are what the code costs.
 
-    python benchmarks/sim_speed.py
+Last line: ``sim_speed realtime_factor=X`` with X the median factor during sweeps with the full
+stack (the design's configuration).
+
+    python benchmarks/sim_speed.py [--repeats 3]
 """
 
 from __future__ import annotations
 
+import argparse
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -29,32 +37,38 @@ from wbc.params import RobotParams  # noqa: E402
 CONTACT = {PH[p] for p in ("approach", "settle", "sweep", "liftoff", "hold")}
 
 
-def sweep_factor(wbc_every: int) -> tuple[float, float]:
-    """``(factor over contact phases, factor over the whole run)`` of the benchtop mission."""
+def sweep_factor(wbc_every: int) -> tuple[float, float, float]:
+    """``(factor over contact phases, factor over the whole run, CPU share)`` of the benchtop mission.
+
+    The wall time of a control tick is the time from the end of the previous tick's ``_step`` to
+    the end of its own (controller, QP, plant, sensors, bookkeeping); the hook only stores the
+    time stamp and the phase, the sums are taken after the run.
+    """
     sc = load_scenario(ROOT / "scenarios" / "benchtop.yaml")
     plan = plan_scenario(sc, seed=0)
     runner = MissionRunner(plan, sc, seed=0, wbc_every=wbc_every)
     step = runner._step
-    wall = {"contact": 0.0, "all": 0.0}
-    sim = {"contact": 0.0, "all": 0.0}
-    last = [time.perf_counter()]
+    stamps: list[float] = []
+    phases: list[str] = []
+    clock, stamp, phase_of = time.perf_counter, stamps.append, phases.append
 
     def timed(phase, *a, **k):
         r = step(phase, *a, **k)
-        now = time.perf_counter()
-        dt_wall = now - last[0]
-        last[0] = now
-        wall["all"] += dt_wall
-        sim["all"] += runner.dt
-        if PH[phase] in CONTACT:
-            wall["contact"] += dt_wall
-            sim["contact"] += runner.dt
+        stamp(clock())
+        phase_of(phase)
         return r
 
     runner._step = timed
-    last[0] = time.perf_counter()
+    cpu0 = time.process_time()
+    t0 = clock()
     runner.run()
-    return sim["contact"] / wall["contact"], sim["all"] / wall["all"]
+    cpu_share = (time.process_time() - cpu0) / (clock() - t0)
+    wall_all = stamps[-1] - t0
+    ticks = np.diff(np.array([t0, *stamps]))
+    in_contact = np.array([PH[p] in CONTACT for p in phases])
+    wall_contact = float(ticks[in_contact].sum())
+    dt = runner.dt
+    return dt * int(in_contact.sum()) / wall_contact, dt * len(ticks) / wall_all, cpu_share
 
 
 def plant_factor(seconds: float = 20.0) -> float:
@@ -78,13 +92,34 @@ def drive_factor() -> float:
     return (runner.t - s0) / (time.perf_counter() - t0)
 
 
-def main() -> None:
-    contact, whole = sweep_factor(1)
-    print(f"benchtop stroke, WBC every tick: contact phases {contact:.1f}x real time, whole run {whole:.1f}x")
-    contact5, whole5 = sweep_factor(5)
-    print(f"benchtop stroke, WBC every 5th tick: contact phases {contact5:.1f}x, whole run {whole5:.1f}x")
-    print(f"plant alone (2 ms step, one command per step): {plant_factor():.1f}x real time")
-    print(f"drive leg (pure pursuit, boom stowed): {drive_factor():.1f}x real time")
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3, help="rounds of the four runs, e.g. 5 (median taken)")
+    args = ap.parse_args(argv)
+    n = max(1, args.repeats)
+    full, every5, plant, drive = [], [], [], []
+    for k in range(n):
+        print(f"round {k + 1}/{n}", file=sys.stderr, flush=True)
+        full.append(sweep_factor(1))
+        every5.append(sweep_factor(5))
+        plant.append(plant_factor())
+        drive.append(drive_factor())
+    med = statistics.median
+    contact, whole, cpu = (med(r[i] for r in full) for i in range(3))
+    contact5, whole5 = (med(r[i] for r in every5) for i in range(2))
+    plant_x, drive_x = med(plant), med(drive)
+    runs = ", ".join(f"{r[0]:.1f}" for r in full)
+    print(
+        f"benchtop stroke, WBC every tick: contact phases {contact:.1f}x real time (runs: {runs}), "
+        f"whole run {whole:.1f}x; CPU share {100 * cpu:.0f} %"
+    )
+    print(
+        f"benchtop stroke, WBC every 5th tick: contact phases {contact5:.1f}x, whole run {whole5:.1f}x "
+        f"({contact5 / contact:.2f} x full)"
+    )
+    print(f"plant alone (2 ms steps, a command each): {plant_x:.1f}x ({plant_x / contact:.1f} x full)")
+    print(f"drive leg (pure pursuit, boom stowed): {drive_x:.1f}x real time ({drive_x / contact:.2f} x full)")
+    print(f"full-stack control tick at 500 Hz: {2e3 / contact:.0f} us wall (median of {n})")
     print(f"sim_speed realtime_factor={contact:.1f}")
 
 
