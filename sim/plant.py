@@ -350,10 +350,14 @@ class Plant:
         self._boom_ipos = m.body_ipos[bf]
         self._boom_inertia = m.body_inertia[bf]
         # the boom body's ancestors and the world: their subtree masses follow the boom's
-        self._subtree_idx = np.array([*self._ancestors, 0], dtype=np.intp)
+        self._subtree_ids = (*self._ancestors, 0)
         self._subtree = m.body_subtreemass
         self._damping = m.dof_damping
         self._flex_dofs = (self.dadr["pitch_flex"], self.dadr["yaw_flex"])
+        cfg, r = self.config, self.robot
+        # update_boom_mass's constants: (2 ζ), the extension servo's acceleration limit (no boom inertia)
+        self._two_zeta = 2.0 * cfg.structural_damping
+        self._ext_acc = min(cfg.servo_accel[2], cfg.servo_force_reserve / max(r.tip_mass, 1e-3))
         # integer index arrays: the fastest fancy index (returns a copy)
         self._servo_q_index = np.array(self._servo_adr, dtype=np.intp)
         self._base_q_index = np.array(self._base_adr, dtype=np.intp)
@@ -435,31 +439,30 @@ class Plant:
         if abs(ext - self._ext_mass) < 1e-4:
             return
         r = self.robot
-        mass = max(r.linear_density * ext, LINK_MASS)
+        rho = r.linear_density
+        mass = max(rho * ext, LINK_MASS)
         bm = self._boom_mass
         dm = mass - float(bm[0])
         bm[0] = mass
-        ip = self._boom_ipos
-        ip[0], ip[1], ip[2] = 0.5 * ext, 0.0, 0.0
         i_perp = mass * ext**2 / 12.0 + 1e-6
-        bi = self._boom_inertia
-        bi[0], bi[1], bi[2] = 1e-6, i_perp, i_perp
-        self._subtree[self._subtree_idx] += dm  # the boom's ancestors and the world (distinct indices)
+        self._boom_ipos[:] = (0.5 * ext, 0.0, 0.0)
+        self._boom_inertia[:] = (1e-6, i_perp, i_perp)
+        # the subtree masses of the boom's ancestors and the world (added one by one, as MuJoCo's are)
+        sub = self._subtree
+        vals = sub.tolist()
+        for a in self._subtree_ids:
+            vals[a] += dm
+        sub[:] = vals
         # structural damping of the lumped springs: zeta * 2 sqrt(k I), I about the pivot
-        inertia = r.linear_density * ext**3 / 3.0 + r.tip_mass * ext**2
-        cfg = self.config
-        zeta = cfg.structural_damping
+        inertia = rho * ext**3 / 3.0 + r.tip_mass * ext**2
         dp, dy = self._flex_dofs
         dmp = self._damping
-        dmp[dp] = 2.0 * zeta * math.sqrt(r.pitch_stiffness * inertia)
-        dmp[dy] = 2.0 * zeta * math.sqrt(r.yaw_stiffness * inertia)
+        dmp[dp] = self._two_zeta * math.sqrt(r.pitch_stiffness * inertia)
+        dmp[dy] = self._two_zeta * math.sqrt(r.yaw_stiffness * inertia)
+        cfg = self.config
         ang = cfg.servo_torque_reserve / max(inertia, 1e-9)
-        lin = cfg.servo_force_reserve / max(r.tip_mass, 1e-3)
-        self._servo_acc = (
-            min(cfg.servo_accel[0], ang),
-            min(cfg.servo_accel[1], ang),
-            min(cfg.servo_accel[2], lin),
-        )
+        a0, a1, _ = cfg.servo_accel
+        self._servo_acc = (ang if ang < a0 else a0, ang if ang < a1 else a1, self._ext_acc)  # min(a, ang)
         self._ext_mass = ext
 
     def _preload_deflection(self) -> None:
