@@ -117,12 +117,11 @@ class StabilityConstraint:
         (a0, a1, a2, a3, a4), (b0, b1, b2, b3, b4) = lin.rows
         a0, a1, a2, a3, a4 = dt * a0, dt * a1, dt * a2, dt * a3, dt * a4
         b0, b1, b2, b3, b4 = dt * b0, dt * b1, dt * b2, dt * b3, dt * b4
-        G[:] = (
-            (a0, a1, a2, a3, a4),
-            (-a0, -a1, -a2, -a3, -a4),
-            (b0, b1, b2, b3, b4),
-            (-b0, -b1, -b2, -b3, -b4),
-        )
+        rows = (a0, a1, a2, a3, a4, -a0, -a1, -a2, -a3, -a4, b0, b1, b2, b3, b4, -b0, -b1, -b2, -b3, -b4)
+        if G.flags.c_contiguous:  # one flat write (cheaper than the nested one)
+            G.reshape(-1)[:] = rows
+        else:
+            G[:] = (rows[0:5], rows[5:10], rows[10:15], rows[15:20])
         cx, cy = lin.cop
         s = s0, s1, s2, s3 = self.hx - cx, self.hx + cx, self.hy - cy, self.hy + cy  # self.slack(lin.cop)
         self.violated = s0 < 0.0 or s1 < 0.0 or s2 < 0.0 or s3 < 0.0

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from tests.wbc.conftest import LUNAR_G
+from wbc.constraints import StabilityConstraint
 from wbc.controller import SensedState, WholeBodyController
-from wbc.cop import linearise_cop, linearise_rows
+from wbc.cop import CopLinearisation, linearise_cop, linearise_rows
 from wbc.deflection import MAX_ITER, MAX_STEP, TOL, _newton, boom_torques
 from wbc.model import RobotModel, RobotState
 from wbc.solvers import _qpsolvers_backend, get_backend
@@ -307,3 +308,17 @@ def test_base_hold_rows_are_read_only():
     for arr in (a, b):
         with pytest.raises(ValueError):
             arr[0] = 1.0
+
+
+def test_stability_fill_flat_write_equals_strided(robot, rng):
+    """The flat write of the stability rows (contiguous G) equals the row-wise one (a strided G)."""
+    stab = StabilityConstraint(robot, DT)
+    for _ in range(20):
+        rows = (rng.normal(size=5).tolist(), rng.normal(size=5).tolist())
+        lin = CopLinearisation(tuple(rng.normal(0, 0.2, 2).tolist()), rows, None, None, 10.0, 0.0)
+        g1, h1 = np.zeros((4, 5)), np.zeros(4)
+        g2, h2 = np.zeros((5, 4)).T, np.zeros(4)  # not C-contiguous
+        s1, s2 = stab.fill(lin, g1, h1), stab.fill(lin, g2, h2)
+        assert s1 == s2 and np.array_equal(h1, h2) and np.array_equal(g1, g2)
+        assert np.array_equal(g1[0], DT * np.array(rows[0]))
+        assert np.array_equal(g1[3], -DT * np.array(rows[1]))
