@@ -397,6 +397,8 @@ class Plant:
         self.qdot_ref = [0.0, 0.0, 0.0]  # commanded servo rates
         self._qdot_eff = [0.0, 0.0, 0.0]  # servo rates realised (acceleration-limited)
         self._servo_acc = self.config.servo_accel
+        # base_up_z below this: the tilt may exceed config.tilt_tipped (cos is decreasing; 1e-6 of margin)
+        self.tilt_check_z = math.cos(self.config.tilt_tipped) + 1e-6
         d.qpos[self.qadr["yaw_servo"]] = self.q_ref[0]
         d.qpos[self.qadr["pitch_servo"]] = self.q_ref[1]
         d.qpos[self.qadr["ext"]] = self.q_ref[2]
@@ -708,7 +710,8 @@ class Plant:
         return math.acos(min(1.0, max(-1.0, zz)))
 
     def base_up_z(self) -> float:
-        """``z`` component of the base's ``z`` axis, ``cos`` of :meth:`base_tilt` [1] (cheaper)."""
+        """``z`` component of the base's ``z`` axis, ``cos`` of :meth:`base_tilt` [1] (cheaper). Above
+        :attr:`tilt_check_z` the tilt is certainly below ``config.tilt_tipped``."""
         return float(self._base_xmat[8])
 
     def pad_position(self) -> np.ndarray:

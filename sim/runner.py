@@ -221,10 +221,8 @@ class MissionRunner:
                 self.sweep_n += 1
             if p.contact_panel >= 0 and f_true > 0.5 * cur.fd and tick % 5 == 0:
                 self._mark_coverage(p)
-        # the tilt (an acos) only where it is logged or could exceed the tip-over limit (cos is
-        # decreasing: well above cos(limit) the tilt is below it)
-        tipped = p.config.tilt_tipped
-        tilt = p.base_tilt() if p.base_up_z() < math.cos(tipped) + 1e-6 else 0.0
+        # the tilt (an acos) only where it is logged or could exceed the tip-over limit
+        tilt = p.base_tilt() if p.base_up_z() < p.tilt_check_z else 0.0
         if tick % LOG_EVERY == 0:
             wl = p.wheel_loads()
             self.min_wheel = min(self.min_wheel, float(wl.min()))
@@ -243,7 +241,7 @@ class MissionRunner:
             L["wheel_loads"].append(wl)
             L["vn_cmd"].append(vn)
             L["tilt"].append(tilt)
-        if tilt > tipped and not self.tipped:
+        if tilt > p.config.tilt_tipped and not self.tipped:
             self.tipped = True
             self._event("tipped", f"base tilt {math.degrees(tilt):.1f} deg")
             raise MissionAbort
@@ -464,7 +462,9 @@ class MissionRunner:
         """One whole-body QP from the sensed values (odometry, encoders, measured force)."""
         r = self.readings
         fx, fy, fz = np.asarray(force_world).tolist()
-        sensed = SensedState(tuple(r.base.tolist()), tuple(r.q.tolist()), (fx, fy, fz))
+        x, y, th = r.base.tolist()
+        qy, qp, qe = r.q.tolist()
+        sensed = SensedState((x, y, th), (qy, qp, qe), (fx, fy, fz))
         return self.wbc.step(sensed, task, self._secondary)
 
     def _stability_guard(self, ctx, force: float) -> str | None:

@@ -243,3 +243,39 @@ def test_perturbation_changes_the_plant_only():
 def test_bad_values_are_refused():
     with pytest.raises(PlantError):
         Plant(RobotParams().replace(mass=float("nan")), (), G, settle=0.0)
+
+
+def test_fast_readouts_equal_their_references():
+    """The per-tick read-outs (wrist_readout, base_up_z with tilt_check_z, servo_q, base_pose) equal the
+    plain ones, in and out of contact, at random configurations and tilts."""
+    sc = load_scenario(ROOT / "scenarios" / "benchtop.yaml")
+    robot = sc.robot
+    plant = Plant(robot, sc.panels, G, base_pose=sc.site.start, q0=(0.0, 0.3, 1.0), settle=0.2)
+    rng = np.random.default_rng(11)
+    n_face = n_near = 0
+    for k in range(300):
+        if k % 3 == 0:  # a tilted base (roll, pitch), in the plant state only
+            d = plant.data
+            d.qpos[plant.qadr["base_pitch"]] = rng.uniform(-0.2, 0.2)
+            d.qpos[plant.qadr["base_roll"]] = rng.uniform(-0.2, 0.2)
+            mujoco.mj_forward(plant.model, d)
+        else:
+            plant.command(0.0, 0.0, rng.normal(0, 0.05, 3))
+            plant.step(0.002)
+        if plant.contact_panel < 0:  # both branches: the face's normal (a face seen last) or the boom axis
+            plant.last_panel = 0 if k % 2 else -1
+        n_face += plant.contact_panel >= 0 or plant.last_panel >= 0
+        wx, wy, wz, fn, nx, ny, nz = plant.wrist_readout()
+        assert (wx, wy, wz) == plant.wrist_force_xyz() and fn == plant.sensor_normal_force()
+        assert (nx, ny, nz) == plant.pad_normal_xyz()
+        np.testing.assert_allclose((wx, wy, wz), plant.wrist_force_world(), rtol=0, atol=1e-12)
+        tilt = plant.base_tilt()
+        assert plant.base_up_z() == pytest.approx(math.cos(tilt), abs=1e-12)
+        if plant.base_up_z() >= plant.tilt_check_z:
+            assert tilt < plant.config.tilt_tipped
+        else:
+            n_near += 1
+        q = plant.data.qpos
+        assert plant.servo_q().tolist() == [q[plant.qadr[j]] for j in ("yaw_servo", "pitch_servo", "ext")]
+        assert plant.base_pose().tolist() == [q[plant.qadr[j]] for j in ("base_x", "base_y", "base_yaw")]
+    assert n_near > 10 and 10 < n_face < 290  # both sides of the tilt test and of the normal were seen

@@ -68,3 +68,16 @@ def test_perturbation_round_trip_and_validation():
     ):
         with pytest.raises(PerturbationError):
             PlantPerturbation.from_dict(bad)
+
+
+def test_vision_estimate_is_read_only_and_kept_between_frames():
+    """The readings between two frames hand out the same (read-only) estimate; a frame brings a new one."""
+    plant = Plant(RobotParams(), (), 1.62, settle=0.1)
+    s = SensorSuite(plant, 10.0, seed=6)
+    tips = [s.read(k * 0.002).tip for k in range(1, 400)]
+    given = [t for t in tips if t is not None]
+    assert given and all(not t.flags.writeable for t in given)
+    with pytest.raises(ValueError):
+        given[0][0] = 1.0
+    distinct = {id(t) for t in given}
+    assert 5 <= len(distinct) <= 8  # one array per frame at 10 Hz over ~0.8 s, not one per tick
