@@ -176,6 +176,13 @@ def _newton(
     return dy, dp, False, it, res, t
 
 
+def _stable_torques(t: tuple[float, ...], robot: RobotParams) -> bool:
+    """:func:`is_stable` from the torques :func:`boom_torques` (or a converged :func:`_newton`) gave."""
+    _, _, h_yy, h_yp, h_pp, _, _ = t
+    a11, a12, a22 = robot.yaw_stiffness - h_yy, -h_yp, robot.pitch_stiffness - h_pp
+    return a11 > 0.0 and a11 * a22 - a12 * a12 > 0.0
+
+
 def is_stable(
     psi: float, theta: float, ext: float, f: np.ndarray, robot: RobotParams, gravity: float
 ) -> bool:
@@ -210,18 +217,20 @@ def deflect(
     th_s, ext = float(q[1]), float(q[2])
     f = np.asarray(force_world, dtype=float)
     d0 = (0.0, 0.0) if delta0 is None else (float(delta0[0]), float(delta0[1]))
-    dy, dp, ok, it, res, _ = _newton(psi_s, th_s, ext, f, robot, gravity, d0, max_iter)
+    # (a converged Newton returns the torques at its solution: is_stable's test on them, without
+    # evaluating boom_torques again -- the same arithmetic, _newton inlines it)
+    dy, dp, ok, it, res, t = _newton(psi_s, th_s, ext, f, robot, gravity, d0, max_iter)
     total = it
-    if not (ok and is_stable(psi_s + dy, th_s + dp, ext, f, robot, gravity)):
+    if not (ok and _stable_torques(t, robot)):
         # Continuation: ramp gravity and force up from zero, following the physical branch.
         dy, dp = 0.0, 0.0
         for k in range(1, CONTINUATION_STEPS + 1):
-            s = k / CONTINUATION_STEPS
-            dy, dp, ok, it, res, _ = _newton(psi_s, th_s, ext, s * f, robot, s * gravity, (dy, dp), MAX_ITER)
+            s = k / CONTINUATION_STEPS  # (the last stage, s = 1, is the full load exactly)
+            dy, dp, ok, it, res, t = _newton(psi_s, th_s, ext, s * f, robot, s * gravity, (dy, dp), MAX_ITER)
             total += it
             if not ok:
                 break
-    stable = ok and is_stable(psi_s + dy, th_s + dp, ext, f, robot, gravity)
+    stable = ok and _stable_torques(t, robot)
     excessive = max(abs(dy), abs(dp)) > MAX_DEFLECTION
     return Deflection((dy, dp), ok, stable, total, res, excessive)
 

@@ -152,3 +152,19 @@ def test_rigid_model_is_optimistic_on_the_compliant_boom(robot, ext):
     assert deflected_margin_force(0.0, q, f_true * push, robot, LUNAR_G) == pytest.approx(0.0, abs=1e-6)
     f_base = stability.force_to_base(f_true * push, 0.0)
     assert stability.support_margin(stability.centre_of_pressure(q, f_base, robot, LUNAR_G), robot) > 0.05
+
+
+def test_deflect_stable_flag_is_is_stable_at_the_solution(robot, rng):
+    """deflect() tests stability on the torques its Newton returned: the same verdict as is_stable() at
+    the returned deflection, over random loads up to and beyond buckling (both verdicts seen)."""
+    verdicts = set()
+    for k, q in enumerate(random_q(rng, robot, 200)):
+        f = rng.normal(0, 2.0 if k % 2 else 0.6 * robot.pitch_stiffness / max(q[2], 0.5), 3)
+        d = deflect(0.3, q, f, robot, LUNAR_G, delta0=(0.0, 0.0) if k % 3 else None)
+        if d.converged:
+            ref = is_stable(0.3 + q[0] + d.delta[0], q[1] + d.delta[1], q[2], f, robot, LUNAR_G)
+            assert d.stable == ref
+            verdicts.add(ref)
+        else:
+            assert not d.stable
+    assert verdicts == {True, False}
