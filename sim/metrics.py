@@ -126,6 +126,11 @@ class CoverageRaster:
             return
         cu = (np.arange(i0, i1) + 0.5) * c - 0.5 * p.width - su
         cv = (np.arange(j0, j1) + 0.5) * c - 0.5 * p.height - sv
+        if t[0] == 0.0 or t[1] == 0.0:
+            # along u or v (t = ±e_u or ±e_v exactly): |a| and |b| are |du| and |dv| exactly, the
+            # footprint is the product of two 1-D masks (the general test below, without the grids)
+            g[i0:i1, j0:j1] |= (np.abs(cu) <= half)[:, None] & (np.abs(cv) <= half)[None, :]
+            return
         du, dv = np.meshgrid(cu, cv, indexing="ij")
         a = du * t[0] + dv * t[1]
         b = du * lat[0] + dv * lat[1]
