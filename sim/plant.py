@@ -676,7 +676,11 @@ class Plant:
 
     # -------------------------------------------------------------- stepping
     def step(self, duration: float | None = None) -> None:
-        """Advance the plant by ``duration`` [s] (default one MuJoCo step) under the held commands."""
+        """Advance the plant by ``duration`` [s] (default one MuJoCo step) under the held commands.
+
+        The MuJoCo step is ``config.timestep``, read once at construction (the 2 ms default is one
+        physics step per 500 Hz control tick).
+        """
         dt = self._dt
         n = 1 if duration is None else max(1, int(round(duration / dt)))
         m, d, qpos, ext_adr, mj_step = self.model, self.data, self._qpos, self._ext_adr, self._mj_step
