@@ -804,19 +804,33 @@ class Plant:
     def wheel_loads(self) -> np.ndarray:
         """Normal contact force on each wheel (fl, fr, rl, rr) [N]."""
         d, m = self.data, self.model
-        out = np.zeros(4)
-        f6 = np.zeros(6)
-        wheel_of = self._wheel_of_geom
-        ground = self.ground_geom
-        con = d.contact
-        g1, g2 = con.geom1, con.geom2
-        for i in range(d.ncon):
-            g = int(g1[i]) if int(g2[i]) == ground else int(g2[i])
-            w = wheel_of.get(g)
-            if w is not None:
-                mujoco.mj_contactForce(m, d, i, f6)
-                out[w] += f6[0]
-        return out
+        out = [0.0, 0.0, 0.0, 0.0]
+        if d.ncon:
+            wheel_of = self._wheel_of_geom
+            ground = self.ground_geom
+            con = d.contact
+            # a frictionless (condim 1) contact's normal force is its one constraint force, as
+            # mj_contactForce reads it under the pyramidal cone; any other contact asks mj_contactForce
+            direct = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+            efc = d.efc_force
+            rows = zip(
+                con.geom1.tolist(),
+                con.geom2.tolist(),
+                con.dim.tolist(),
+                con.efc_address.tolist(),
+                strict=True,
+            )
+            for i, (g1, g2, dim, adr) in enumerate(rows):
+                w = wheel_of.get(g1 if g2 == ground else g2)
+                if w is None:
+                    continue
+                if direct and dim == 1:
+                    out[w] += float(efc[adr]) if adr >= 0 else 0.0
+                else:
+                    f6 = np.zeros(6)
+                    mujoco.mj_contactForce(m, d, i, f6)
+                    out[w] += float(f6[0])
+        return np.array(out)
 
     def com(self) -> np.ndarray:
         """Whole-robot centre of mass (site frame) [m]."""

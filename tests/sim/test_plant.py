@@ -246,15 +246,15 @@ def test_bad_values_are_refused():
 
 
 def test_fast_readouts_equal_their_references():
-    """The per-tick read-outs (wrist_readout, base_up_z with tilt_check_z, servo_q, base_pose) equal the
-    plain ones, in and out of contact, at random configurations and tilts."""
+    """The per-tick read-outs (wrist_readout, base_up_z with tilt_check_z, servo_q, base_pose, wheel_loads)
+    equal the plain ones, at random configurations and tilts."""
     sc = load_scenario(ROOT / "scenarios" / "benchtop.yaml")
     robot = sc.robot
     plant = Plant(robot, sc.panels, G, base_pose=sc.site.start, q0=(0.0, 0.3, 1.0), settle=0.2)
     rng = np.random.default_rng(11)
-    n_face = n_near = 0
+    n_face = n_near = n_loaded = 0
     for k in range(300):
-        if k % 3 == 0:  # a tilted base (roll, pitch), in the plant state only
+        if k >= 200:  # then a tilted base (roll, pitch), set in the plant state only
             d = plant.data
             d.qpos[plant.qadr["base_pitch"]] = rng.uniform(-0.2, 0.2)
             d.qpos[plant.qadr["base_roll"]] = rng.uniform(-0.2, 0.2)
@@ -275,7 +275,18 @@ def test_fast_readouts_equal_their_references():
             assert tilt < plant.config.tilt_tipped
         else:
             n_near += 1
+        ref = np.zeros(4)  # wheel loads from mj_contactForce, contact by contact
+        f6 = np.zeros(6)
+        for i in range(plant.data.ncon):
+            c = plant.data.contact[i]
+            g = c.geom1 if c.geom2 == plant.ground_geom else c.geom2
+            if g in plant.wheel_geoms:
+                mujoco.mj_contactForce(plant.model, plant.data, i, f6)
+                ref[list(plant.wheel_geoms).index(g)] += f6[0]
+        assert np.array_equal(plant.wheel_loads(), ref)
+        n_loaded += int((ref > 0).sum() >= 2)
         q = plant.data.qpos
         assert plant.servo_q().tolist() == [q[plant.qadr[j]] for j in ("yaw_servo", "pitch_servo", "ext")]
         assert plant.base_pose().tolist() == [q[plant.qadr[j]] for j in ("base_x", "base_y", "base_yaw")]
     assert n_near > 10 and 10 < n_face < 290  # both sides of the tilt test and of the normal were seen
+    assert n_loaded > 100  # the wheel loads were compared with wheels on the ground
