@@ -30,7 +30,8 @@ Speed (``benchmarks/wbc_tick.py``): the tick is plain-float Python wherever
 numpy's per-call overhead would cost more than the arithmetic (a 5-variable
 QP), its QP data are written straight into DAQP's input arrays
 (:class:`wbc.solvers.DaqpProblem`, the default backend), and the secondary
-objective's Hessian is cached. The reference path (Pinocchio kinematics,
+objective's Hessian is cached (the whole objective while the secondary tasks are constant ones,
+:attr:`wbc.tasks.Task.constant`, as the runner's base hold is). The reference path (Pinocchio kinematics,
 qpsolvers' DAQP interface) gives the same results to 1e-10.
 
 The result carries the achieved top-task velocity (anti-windup: feed
