@@ -59,19 +59,24 @@ class StrokeStats:
         self.events: list[dict] = []
 
     def add(self, t: float, force: float, in_sweep: bool) -> None:
-        self.max_force = max(self.max_force, force)
+        """One control tick's true contact force [N] at mission time ``t`` [s]."""
+        if force > self.max_force:  # (= max(self.max_force, force), cheaper: runs every tick)
+            self.max_force = force
         if not in_sweep:
             return
         if self.sweep_t0 is None:
             self.sweep_t0 = t
-        e = force - self.fd
+        fd = self.fd
+        e = force - fd
         self.sweep_sq += e * e
         self.sweep_n += 1
         self.sweep_sum += force
-        self.sweep_contact += force > 0.5 * self.fd
-        self.max_abs_err = max(self.max_abs_err, abs(e))
-        if t - self.sweep_t0 <= SWEEP_START_WINDOW:
-            self.start_peak = max(self.start_peak, abs(e))
+        self.sweep_contact += force > 0.5 * fd
+        ae = abs(e)
+        if ae > self.max_abs_err:
+            self.max_abs_err = ae
+        if ae > self.start_peak and t - self.sweep_t0 <= SWEEP_START_WINDOW:
+            self.start_peak = ae
 
     def event(self, t: float, name: str, detail: str = "") -> None:
         self.events.append({"t": round(float(t), 4), "event": name, "detail": detail})
@@ -121,6 +126,11 @@ class CoverageRaster:
             return
         cu = (np.arange(i0, i1) + 0.5) * c - 0.5 * p.width - su
         cv = (np.arange(j0, j1) + 0.5) * c - 0.5 * p.height - sv
+        if t[0] == 0.0 or t[1] == 0.0:
+            # along u or v (t = ±e_u or ±e_v exactly): |a| and |b| are |du| and |dv| exactly, the
+            # footprint is the product of two 1-D masks (the general test below, without the grids)
+            g[i0:i1, j0:j1] |= (np.abs(cu) <= half)[:, None] & (np.abs(cv) <= half)[None, :]
+            return
         du, dv = np.meshgrid(cu, cv, indexing="ij")
         a = du * t[0] + dv * t[1]
         b = du * lat[0] + dv * lat[1]

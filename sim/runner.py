@@ -228,39 +228,40 @@ class MissionRunner:
     def _step(self, phase: str, v: float, w: float, qdot, fd: float = math.nan, vn: float = 0.0) -> Readings:
         """Command, advance the plant one control tick, read the sensors, log and measure."""
         p = self.plant
-        qdot = np.asarray(qdot, dtype=float)
         p.command(v, w, qdot)
         p.step(self.dt)
-        self.t += self.dt
-        self.tick += 1
-        r = self.sensors.read(self.t)
+        self.t = t = self.t + self.dt
+        self.tick = tick = self.tick + 1
+        r = self.sensors.read(t)
         self.readings = r
         f_true = p.contact_normal_force
-        self.max_force = max(self.max_force, f_true)
+        if f_true > self.max_force:
+            self.max_force = f_true
         in_sweep = phase == "sweep"
-        if self.cur is not None:
-            self.cur.add(self.t, f_true, in_sweep)
+        cur = self.cur
+        if cur is not None:
+            cur.add(t, f_true, in_sweep)
             if in_sweep:
-                e = f_true - self.cur.fd
+                e = f_true - cur.fd
                 self.sweep_sq += e * e
                 self.sweep_n += 1
-            if p.contact_panel >= 0 and f_true > 0.5 * self.cur.fd and self.tick % 5 == 0:
+            if p.contact_panel >= 0 and f_true > 0.5 * cur.fd and tick % 5 == 0:
                 self._mark_coverage(p)
-        log_now = self.tick % LOG_EVERY == 0
-        if log_now:
+        # the tilt (an acos) only where it is logged or could exceed the tip-over limit
+        tilt = p.base_tilt() if p.base_up_z() < p.tilt_check_z else 0.0
+        if tick % LOG_EVERY == 0:
             wl = p.wheel_loads()
             self.min_wheel = min(self.min_wheel, float(wl.min()))
-        tilt = p.base_tilt()
-        if log_now:
+            tilt = p.base_tilt()
             L = self.log
-            L["t"].append(self.t)
+            L["t"].append(t)
             L["force"].append(math.nan if r.force is None else r.force)
             L["force_true"].append(f_true)
             L["force_desired"].append(fd)
             L["phase"].append(PH[phase])
             L["stroke"].append(self.stroke_index)
             L["q"].append(r.q)
-            L["qdot_cmd"].append(np.concatenate([[v, w], qdot]))
+            L["qdot_cmd"].append(np.concatenate([[v, w], np.asarray(qdot, dtype=float)]))
             L["tip"].append(np.full(3, math.nan) if r.tip is None else r.tip)
             L["base"].append(p.base_pose())
             L["wheel_loads"].append(wl)
@@ -621,8 +622,10 @@ class MissionRunner:
     def _wbc_step(self, task: Task, force_world: np.ndarray):
         """One whole-body QP from the sensed values (odometry, encoders, measured force)."""
         r = self.readings
-        fw = np.asarray(force_world).tolist()
-        sensed = SensedState(tuple(r.base.tolist()), tuple(r.q.tolist()), tuple(fw))
+        fx, fy, fz = np.asarray(force_world).tolist()
+        x, y, th = r.base.tolist()
+        qy, qp, qe = r.q.tolist()
+        sensed = SensedState((x, y, th), (qy, qp, qe), (fx, fy, fz))
         return self.wbc.step(sensed, task, self._secondary)
 
     def _stability_guard(self, ctx, force: float) -> str | None:

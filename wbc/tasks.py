@@ -59,10 +59,15 @@ class Task(ABC):
     Attributes:
         weight: weight inside priority 2 (ignored when the task is the top task).
         name: shown in diagnoses.
+        constant: ``compute`` returns the same two arrays at every tick, whatever the context, and
+            their contents never change (e.g. :class:`BaseHoldTask`): as a secondary task, the
+            controller then keeps its part of the priority-2 objective without calling ``compute``
+            again (a change of ``weight`` is still seen).
     """
 
     weight: float = 1.0
     name: str = "task"
+    constant: bool = False
 
     @abstractmethod
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
@@ -106,10 +111,13 @@ class TipVelocityTask(Task):
 
     def set_velocity(self, velocity: np.ndarray | tuple) -> None:
         """New ``[v_n, v_t, v_l]`` [m/s] (called every tick by the force and tangential loops)."""
-        v0, v1, v2 = (float(x) for x in velocity)
-        if not all(map(math.isfinite, (v0, v1, v2))):
+        v0, v1, v2 = velocity.tolist() if isinstance(velocity, np.ndarray) else velocity
+        v0, v1, v2 = float(v0), float(v1), float(v2)
+        # a finite sum has finite terms (a sum that overflows falls through to the term-wise check)
+        if not math.isfinite(v0 + v1 + v2) and not all(map(math.isfinite, (v0, v1, v2))):
             raise WbcError(f"tip velocity must be finite, got {velocity!r}")
-        self.velocity[0], self.velocity[1], self.velocity[2] = v0, v1, v2
+        v = self.velocity
+        v[0], v[1], v[2] = v0, v1, v2
 
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
         return _dot(self.frame, ctx.state.tip_jacobian), self.velocity  # np.dot: less overhead than @
@@ -118,16 +126,19 @@ class TipVelocityTask(Task):
 _dot = np.dot
 _BASE_ROWS = np.array([[1.0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0]])
 _BOOM_ROWS = np.array([[0, 0, 1.0, 0, 0], [0, 0, 0, 1.0, 0], [0, 0, 0, 0, 1.0]])
+_BASE_ROWS.flags.writeable = _BOOM_ROWS.flags.writeable = False  # shared constants
 
 
 class BaseHoldTask(Task):
     """Keep the base still: ``v = 0, ω = 0``."""
 
     name = "base hold"
+    constant = True
 
     def __init__(self, weight: float = 1.0) -> None:
         self.weight = float(weight)
         self._b = np.zeros(2)
+        self._b.flags.writeable = False  # constant (see Task.constant)
 
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
         return _BASE_ROWS, self._b
