@@ -69,6 +69,7 @@ class StrokeController:
         self._v_cmd = np.zeros(3)  # [m/s] last command
         self._achieved_n: float | None = None  # [m/s] what the WBC reported for the last command
         self._t: float | None = None
+        self._tip_time: float | None = None  # capture time of the last vision estimate observed
         #: stretches swept in contact: ``{"t_start", "s_start", "t_end", "s_end"}`` [s, m]
         self.sweep_segments: list[dict] = []
 
@@ -150,7 +151,9 @@ class StrokeController:
             self._travel += v_n_prev * (t - self._t)
         self._t = t
         self._achieved_n = None
-        if tip is not None and tip_time is not None:
+        if tip is not None and tip_time is not None and tip_time != self._tip_time:
+            # a new vision frame (the same estimate is handed in every tick until the next one)
+            self._tip_time = tip_time
             s, lateral, _height = self.stroke.coordinates(tip)
             self.tangential.observe(float(s), float(lateral), float(tip_time))
 

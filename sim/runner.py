@@ -308,14 +308,15 @@ class MissionRunner:
         push once the boom points up); the threshold ``max(0.3 F_d, 6 σ, 0.2 N)``.
         """
         thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
-        weight = np.array([0.0, 0.0, -PAD_MASS * self.gravity])  # what the sensor reads of it
+        weight_z = -PAD_MASS * self.gravity  # what the sensor reads of the pad's weight (along z) [N]
         count = [0, -math.inf]
 
         def bumped(r: Readings) -> float | None:
-            if r.wrist_force is None or r.t == count[1]:
+            w = r.wrist_force
+            if w is None or r.t == count[1]:
                 return None
             count[1] = r.t
-            f = float(np.linalg.norm(r.wrist_force - weight))
+            f = math.sqrt(float(w[0]) ** 2 + float(w[1]) ** 2 + (float(w[2]) - weight_z) ** 2)
             count[0] = count[0] + 1 if f > thr else 0
             return f if count[0] >= BUMP_SAMPLES else None
 
