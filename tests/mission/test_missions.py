@@ -144,6 +144,13 @@ def test_the_drive_keeps_out_of_the_keep_out(tmp_path_factory):
 ROBUST = {
     "stiffness_x1.5": PlantPerturbation(pitch_stiffness_scale=1.5, yaw_stiffness_scale=1.5),
     "stiffness_x0.5": PlantPerturbation(pitch_stiffness_scale=0.5, yaw_stiffness_scale=0.5),
+    # the pad's contact stiffness off too (k_eq is the boom and the pad in series)
+    "all_stiffnesses_x1.5": PlantPerturbation(
+        pitch_stiffness_scale=1.5, yaw_stiffness_scale=1.5, pad_stiffness_scale=1.5
+    ),
+    "all_stiffnesses_x0.5": PlantPerturbation(
+        pitch_stiffness_scale=0.5, yaw_stiffness_scale=0.5, pad_stiffness_scale=0.5
+    ),
     "force_dropouts_100ms": PlantPerturbation(
         force_dropouts=tuple((t, 0.1) for t in np.arange(50.0, 120.0, 3.7).round(3))
     ),
