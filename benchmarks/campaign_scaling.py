@@ -5,8 +5,10 @@ parameters, a 50 % chance of a 100 ms force dropout) on the one-stroke plan of
 ``tests/sim/scenarios/campaign_tiny.yaml``, by default. The nominal reference run that
 every campaign starts with is made once up front (its time is printed) and shared, so
 the figures are the pool start-up plus the runs themselves. ``speedup`` is
-``8 * T(1) / T(8)``: how much faster 8 runs go than 8 one-run campaigns one after the
-other (at most the number of cores, less the pool start-up).
+``Σ run time / T(8)``: the 8 runs' own wall times (each measured in its worker) summed, over the
+wall time of the 8-run campaign, pool start-up included (at most the number of cores). The
+earlier ``8 T(1) / T(8)`` counted the pool start-up eight times and read above the core count
+once the runs got shorter than the start-up.
 
 Run: ``python benchmarks/campaign_scaling.py [--scenario FILE] [--max-strokes K] [--workers W]``.
 The last line is ``campaign_scaling runs=8 seconds=S speedup=X``.
@@ -54,7 +56,7 @@ def main() -> None:
         t0 = time.perf_counter()
         run_campaign(plan, scenario, campaign, tmp / "ref", runs=1, workers=1, progress=False)
         print(f"reference run + 1 run, one worker: {time.perf_counter() - t0:.2f} s")
-        times = {}
+        times, busy = {}, {}
         for n in (1, 2, 8):
             d = tmp / f"runs{n}"
             d.mkdir()
@@ -65,13 +67,14 @@ def main() -> None:
             )
             times[n] = time.perf_counter() - t0
             rw = res.summary["timing"]["run_wall_seconds"]
+            busy[n] = n * rw["mean"]
             print(
                 f"runs={n} seconds={times[n]:.2f} per_run_mean={rw['mean']:.2f} s "
                 f"success={res.summary['success']['count']}/{n} errors={res.summary['errors']}"
             )
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    speedup = 8.0 * times[1] / times[8]
+    speedup = busy[8] / times[8]
     print(f"campaign_scaling runs=8 seconds={times[8]:.2f} speedup={speedup:.2f}")
 
 
