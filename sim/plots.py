@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-#: phase colours as in the paper's Fig. 3B: approach blue, settle green, sweep orange
-PHASE_COLOURS = {"approach": "tab:blue", "settle": "tab:green", "sweep": "tab:orange"}
+#: phase colours as in the paper's Fig. 3B: approach blue, settle green, sweep orange; and grey for
+#: the in-air alignment on vision before each approach (not in the paper)
+PHASE_COLOURS = {"align": "0.55", "approach": "tab:blue", "settle": "tab:green", "sweep": "tab:orange"}
 
 
 def _spans(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
