@@ -471,6 +471,7 @@ class MissionRunner:
         q_cmd = np.asarray(q_servo, dtype=float).copy()
         lo, hi = np.asarray(self.robot.joint_lower), np.asarray(self.robot.joint_upper)
         n = frame.n
+        corrections = 0
         for look in range(ALIGN_MAX_LOOKS):
             seen = self._look(window)
             if seen == "collision":
@@ -488,7 +489,8 @@ class MissionRunner:
                 continue
             if on_target:
                 if look > 0:
-                    self._event("align", f"aligned after {look} correction(s): normal {e_n:+.3f} m, "
+                    self._event("align", f"aligned after {corrections} correction(s) and {look + 1} looks: "
+                                f"normal {e_n:+.3f} m, "
                                 f"in plane {e_p:.3f} m, swing {swing:.3f} m")
                 return True
             if look == ALIGN_MAX_LOOKS - 1:
@@ -505,6 +507,7 @@ class MissionRunner:
                         f"{e_p:.3f} m in plane; servos {np.round(q_new - q_cmd, 4).tolist()}")
             self._aim_bias += q_new - q_cmd
             q_cmd = q_new
+            corrections += 1
             if not self._joint_move("align", q_cmd):
                 return False
         self._event("align", f"not aligned after {ALIGN_MAX_LOOKS} looks (normal {e_n:+.3f} m, in plane "
