@@ -30,6 +30,7 @@ from control.command import TaskCommand
 from control.errors import ControlError
 from control.params import MissionParams
 from control.phases import ContactPhaseMachine, Phase, PhaseConfig
+from control.shear import ShearCompensation, ShearGains
 from control.stroke import Stroke
 from control.tangential import TangentialGains, TangentialLoop
 
@@ -44,6 +45,11 @@ class StrokeController:
         gains: tangential loop settings.
         method: admittance discretisation, ``"euler"`` (paper) or ``"zoh"``.
         t0: start time [s]; default: the time of the first :meth:`step`.
+        shear_gains: friction-to-normal decoupling (:mod:`control.shear`); it acts only when
+            :meth:`step` is given ``shear`` and ``coupling``.
+        hold_glide: a HOLD (force readings stale) entered from SWEEP keeps the tangential motion for
+            up to this long [s], the normal servo held (``v_n = 0``); readings back within it resume
+            the sweep where its reference is, without a restart ramp (0 = stop at once, restart).
     """
 
     def __init__(
@@ -54,7 +60,12 @@ class StrokeController:
         gains: TangentialGains | None = None,
         method: str = "euler",
         t0: float | None = None,
+        shear_gains: ShearGains | None = None,
+        hold_glide: float = 0.2,
     ) -> None:
+        if not (math.isfinite(hold_glide) and hold_glide >= 0):
+            raise ControlError(f"hold_glide must be finite and >= 0 [s], got {hold_glide!r}")
+        self.hold_glide = float(hold_glide)
         self.stroke, self.mission = stroke, mission
         self.config = config or PhaseConfig()
         self.frame = stroke.frame
@@ -64,6 +75,8 @@ class StrokeController:
         )
         self.tangential = TangentialLoop(stroke.length, stroke.speed, mission.tangential_rate, gains)
         self.dt = 1.0 / mission.admittance_rate
+        self.shear = ShearCompensation(self.dt, shear_gains)
+        self._v_ff = 0.0  # [m/s] the shear feedforward in the last command's v_n
         self._phase = self.machine.phase
         self._travel = 0.0  # [m] normal travel since the phase began, + toward the face
         self._v_cmd = np.zeros(3)  # [m/s] last command
@@ -118,7 +131,8 @@ class StrokeController:
             )
         self._achieved_n = float(v[0])
         if self.machine.phase in (Phase.SETTLE, Phase.SWEEP):
-            self.admittance.take_achieved(self._achieved_n)
+            # the admittance state is the command without the shear feedforward
+            self.admittance.take_achieved(self._achieved_n - self._v_ff)
 
     # -- the tick ------------------------------------------------------------------
     def step(
@@ -129,6 +143,8 @@ class StrokeController:
         k_eq: float,
         tip: np.ndarray | None = None,
         tip_time: float | None = None,
+        shear: tuple[float, float] | None = None,
+        coupling: tuple[float, float] | None = None,
     ) -> TaskCommand:
         """One control tick.
 
@@ -140,6 +156,11 @@ class StrokeController:
             k_eq: current task-space normal stiffness [N/m] (:func:`control.stiffness.task_stiffness`).
             tip: latest tip position estimate in the site frame (3,) [m], or ``None``.
             tip_time: its capture time [s] (not its arrival time).
+            shear: ``(f_t, f_l)`` [N], the wrist sensor's force of the face on the pad along the stroke
+                tangent and the lateral axis, read with ``force`` (``None``: no shear feedforward).
+            coupling: ``(α C_nt, α C_nl)`` [m/N], the boom compliance from the tangential and lateral
+                axes to the normal (:func:`control.stiffness.task_compliance`), scaled by
+                :func:`control.shear.compensation_scale` (``None``: no shear feedforward).
 
         Returns:
             the task-frame velocity command and the phase.
@@ -169,6 +190,7 @@ class StrokeController:
 
         cfg, mon = self.config, self.machine.monitor
         v_n = v_t = v_l = 0.0
+        self._v_ff = 0.0
         if phase == Phase.APPROACH:
             v_n = cfg.approach_speed
             v_t, v_l = self.tangential.approach_command(t)
@@ -177,10 +199,18 @@ class StrokeController:
                 if not (k_eq is not None and math.isfinite(k_eq) and k_eq > 0):
                     raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
                 v_n = self.admittance.update(mon.value, k_eq, self.stroke.force)
+                self._v_ff = self.shear.update(shear, coupling)
+                v_n += self._v_ff
             else:  # a single missing sample (shorter than stale_after): keep the last velocity
                 v_n = self.admittance.velocity
             if phase == Phase.SWEEP:
                 v_t, v_l = self.tangential.update(t)
+        elif phase == Phase.HOLD and self.tangential.running:
+            # gliding through a short dropout (see hold_glide): tangential motion only
+            if t - self.machine.entered <= self.hold_glide:
+                v_t, v_l = self.tangential.update(t)
+            else:
+                self._close_sweep(t)
         elif phase == Phase.LIFTOFF:
             v_n = -cfg.liftoff_speed
         elif phase == Phase.RETRACT:
@@ -205,16 +235,28 @@ class StrokeController:
         p_fast = self.mission.natural_frequency * (max(eta, 1.0) + math.sqrt(max(eta * eta - 1.0, 0.0)))
         return min(self.config.approach_speed, p_fast * e0 / k_eq)
 
-    def _on_leave(self, t: float, phase: Phase) -> None:
-        if phase == Phase.SWEEP:
+    def _close_sweep(self, t: float) -> None:
+        """Pause the tangential reference and close the current sweep segment."""
+        if self.tangential.running:
             s_end = self.tangential.pause(t)
             self.sweep_segments[-1].update(t_end=float(t), s_end=float(s_end))
 
+    def _on_leave(self, t: float, phase: Phase) -> None:
+        to = self.machine.phase
+        if phase == Phase.SWEEP and not (to == Phase.HOLD and self.hold_glide > 0):
+            self._close_sweep(t)
+        elif phase == Phase.HOLD and to != Phase.SWEEP:
+            self._close_sweep(t)
+
     def _on_enter(self, t: float, phase: Phase) -> None:
         self._travel = 0.0
+        if phase not in (Phase.SETTLE, Phase.SWEEP):
+            self.shear.reset()  # out of contact (or force unknown): the next contact starts afresh
         if phase == Phase.SETTLE:  # from rest (after a HOLD); from APPROACH see _contact_speed
             self.admittance.reset(0.0)
         elif phase == Phase.SWEEP:
+            if self.tangential.running:  # back from a short HOLD it glided through: no restart
+                return
             self.tangential.start(t)
             s0 = float(self.tangential.reference(t)[0])
             self.sweep_segments.append({"t_start": float(t), "s_start": s0, "t_end": None, "s_end": None})

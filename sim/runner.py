@@ -543,6 +543,8 @@ class MissionRunner:
             stroke, self.mission, self.phase_config, gains=self.tangential_gains, t0=self.t
         )
         ctx = _StrokeCtx(frame)
+        ctx.shear_gain = ctrl.shear.gains.max_loop_gain  # (see control.shear)
+        ctx.coupling = None
         ctx.task = TipVelocityTask(frame.n, frame.t)
         ctx.contact_threshold = max(0.1 * fd, 4.0 * self.robot.force_noise)
         n_ev = 0
@@ -550,6 +552,9 @@ class MissionRunner:
             r = self.readings
             f = r.force
             _, k_eq = self._jac(ctx, f if f is not None else 0.0)
+            wf = r.wrist_force
+            # the shear of the face on the pad in the task frame, for the friction decoupling
+            shear = None if wf is None else (float(wf @ frame.t), float(wf @ frame.l))
             cmd = ctrl.step(
                 self.t,
                 f,
@@ -557,6 +562,8 @@ class MissionRunner:
                 k_eq,
                 r.tip,
                 r.tip_time if r.tip is not None else None,
+                shear=shear,
+                coupling=ctx.coupling,
             )
             for ev in ctrl.events[n_ev:]:
                 self._event(ev["to"].lower(), ev["reason"])
@@ -643,19 +650,20 @@ class MissionRunner:
         return None
 
     def _jac(self, ctx, force: float) -> tuple[np.ndarray, float]:
-        """Jacobian and k_eq at the estimated deflected boom (refreshed at 10 Hz)."""
+        """Jacobian, k_eq and the shear coupling at the estimated deflected boom (refreshed at 10 Hz)."""
         if ctx.jac is None or self.tick >= ctx.jac_tick + max(1, int(0.1 / self.dt)):
+            from control.shear import shear_coupling  # (local: outside the runner's import block)
+
             base_yaw = float(self.readings.base[2])
             ctx.jac, q_act = self.sag.effective_jacobian(
                 base_yaw, self.readings.q, max(force, 0.0) * ctx.frame.n
             )
-            ctx.k_eq = task_stiffness(
-                boom_jacobian(base_yaw, q_act)[:, :2],
-                self.robot.yaw_stiffness,
-                self.robot.pitch_stiffness,
-                ctx.frame.n,
-                self.robot.pad_stiffness,
-            )
+            J_c = boom_jacobian(base_yaw, q_act)[:, :2]
+            rb = self.robot
+            ky, kp, kpad = rb.yaw_stiffness, rb.pitch_stiffness, rb.pad_stiffness
+            ctx.k_eq = task_stiffness(J_c, ky, kp, ctx.frame.n, kpad)
+            # friction-to-normal coupling of the nominal compliances, where its loop gain is low
+            ctx.coupling = shear_coupling(J_c, ky, kp, ctx.frame.R_WT, kpad, getattr(ctx, "shear_gain", 1.0))
             ctx.jac_inv = inverse_jacobian(ctx.jac)
             ctx.jac_tick = self.tick
         return ctx.jac, ctx.k_eq

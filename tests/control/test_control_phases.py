@@ -18,9 +18,9 @@ def _path(ctrl):
     return [f"{e['from']}>{e['to']}" for e in ctrl.events]
 
 
-def _run(k=800.0, t_max=30.0, **rig_kw):
+def _run(k=800.0, t_max=30.0, ctrl_kw=None, **rig_kw):
     rig = FaceRig(k=k, **rig_kw)
-    ctrl = StrokeController(rig.stroke, rig.mission)
+    ctrl = StrokeController(rig.stroke, rig.mission, **(ctrl_kw or {}))
     return rig, ctrl, rig.run(ctrl, t_max)
 
 
@@ -100,8 +100,12 @@ def test_contact_loss_reapproaches_and_resumes_where_lost():
     assert np.all(np.abs(log["cmd"][re, 1]) <= ctrl.tangential.gains.approach_gain * 0.03)
 
 
+@pytest.mark.parametrize("glide", (0.0, 0.2))
 @pytest.mark.parametrize("kind", ("none", "nan", "frozen"))
-def test_short_dropout_holds_then_resumes(kind):
+def test_short_dropout_holds_then_resumes(kind, glide):
+    """HOLD stops the normal motion; with ``hold_glide`` the sweep's tangential motion goes on through a
+    dropout shorter than it and the sweep resumes without a restart (one sweep segment), else it stops
+    and restarts."""
     t0, t1 = 5.0, 5.1  # 100 ms without force readings
 
     def dropout(t, reading):
@@ -109,13 +113,35 @@ def test_short_dropout_holds_then_resumes(kind):
             return reading
         return {"none": (None, None), "nan": (math.nan, t), "frozen": (reading[0], t0 - 0.002)}[kind]
 
-    rig, ctrl, log = _run(force_script=dropout, t_max=40.0)
+    rig, ctrl, log = _run(force_script=dropout, t_max=40.0, ctrl_kw={"hold_glide": glide})
     assert _path(ctrl) == NOMINAL[:2] + ["SWEEP>HOLD", "HOLD>SWEEP"] + NOMINAL[2:]
     hold, back = _event(ctrl, "HOLD"), _event(ctrl, "SWEEP", after=t0)
     assert t0 < hold["t"] <= t0 + 0.012 and "stale" in hold["reason"]
     assert t1 <= back["t"] < t1 + 0.01
     held = (log["t"] >= hold["t"]) & (log["t"] < back["t"])
-    assert np.all(log["cmd"][held] == 0.0)
+    assert np.all(log["cmd"][held, 0] == 0.0)  # the normal servo holds: the force is unknown
+    if glide:
+        speed = rig.stroke.speed
+        assert np.all(np.abs(log["cmd"][held, 1] - speed) < 0.2 * speed)  # cruising on
+        assert len(ctrl.sweep_segments) == 1
+    else:
+        assert np.all(log["cmd"][held] == 0.0)
+        assert len(ctrl.sweep_segments) == 2
+    assert log["tip"][-1][2] == pytest.approx(1.3, abs=0.01)
+
+
+def test_dropout_longer_than_the_glide_stops_the_sweep_and_restarts_it():
+    t0, t1 = 5.0, 5.4  # 400 ms: longer than hold_glide (0.2 s), shorter than stale_timeout
+
+    def dropout(t, reading):
+        return (None, None) if t0 <= t < t1 else reading
+
+    rig, ctrl, log = _run(force_script=dropout, t_max=40.0)
+    assert _path(ctrl) == NOMINAL[:2] + ["SWEEP>HOLD", "HOLD>SWEEP"] + NOMINAL[2:]
+    hold = _event(ctrl, "HOLD")
+    late = (log["t"] > hold["t"] + ctrl.hold_glide + 0.01) & (log["t"] < t1)
+    assert late.any() and np.all(log["cmd"][late] == 0.0)
+    assert len(ctrl.sweep_segments) == 2
     assert log["tip"][-1][2] == pytest.approx(1.3, abs=0.01)
 
 

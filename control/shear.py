@@ -1,0 +1,151 @@
+r"""Friction-to-normal decoupling: the servo follows the boom deflection the measured shear causes.
+
+Why (issue 6, measured on the simulated keepout mission, 1.2 m reach, boom stiffness x0.5): the pad
+sticks at the sweep start and the tangential servo winds the boom up. To move a *free* tip along the
+face with the boom pitched ``θ`` at it, the resolved-rate map adds extension ``ė = v_t tan θ``; with the
+pad pinned the pitch rotation goes into the spring but that extension pushes the pad into the face
+(``k_ee`` per metre): the normal force rose from 2 N to 4.6 N in 1.1 s while the admittance, scheduled
+on ``k_eq``, pulled back at only 8 mm/s; the break-away then needed ``μ_s · 4.6 N`` of shear, and when
+the pad let go the tip sprang to the servo-side point the admittance had pulled 6 mm back: contact lost,
+re-approach, stick again: a 3 s stick-slip cycle (RMS 1.19 N, peaks 5.1 N).
+
+Law: the lumped compliances deflect the tip, along the inward normal, by ``−(C_nn F_n + C_nt f_t +
+C_nl f_l)`` (``C = control.stiffness.task_compliance``, ``f_t, f_l`` the face's shear on the pad from the
+wrist sensor). The admittance is scheduled on ``k_eq``, which models the ``C_nn`` part only. Moving
+the servo along the inward normal by ``C_nt Δf_t + C_nl Δf_l`` cancels the rest:
+
+.. math::  v_{n,ff} = \frac{d}{dt}\left(C_{nt} \bar f_t + C_{nl} \bar f_l\right)
+
+(``f̄``: first-order low-pass of the noisy readings), so that ``F_n = k_eq (u − a)`` whatever the
+friction does: stuck (the tangential wind-up becomes a pure rotation of the boom, no push), sliding (a
+friction change no longer moves the normal force by ``k_eq C_nt Δf_t``) or breaking away.
+
+Loop gain: the shear itself responds to the normal servo motion. With the pad pinned, feeding it back
+is a loop of static gain ``G = C_nn k_ee`` (``= k_ee/k_x``, the ratio ``k_stuck/k_eq − 1``): 0.2–0.4 on
+the 1.2 m boom, but 13–95 on the 3–8 m booms, where a sampled, filtered loop of that gain through
+the boom's slow bending mode would ring or diverge. The compensation is therefore applied only where
+``G <= max_loop_gain`` (``α = 1``, else ``α = 0``): on short stiff booms. (A scaled-down ``α =
+max_loop_gain / G`` on the long booms was tried: at ``α G = 1`` the tilted-row sweep-start peak rose
+from 0.71 N to 1.01 N, at 0.5 to 0.88 N; a small fraction of the decoupling buys nothing there.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from control.errors import ControlError
+from control.stiffness import task_compliance
+
+
+@dataclass(frozen=True)
+class ShearGains:
+    """Settings of :class:`ShearCompensation`.
+
+    Attributes:
+        enabled: apply the compensation (``False``: the feedforward is 0).
+        time_constant: low-pass time constant of the shear readings [s].
+        max_loop_gain: the compensation acts where the static loop gain ``C_nn k_ee`` is at most this [1].
+        max_speed: clamp of the feedforward normal speed [m/s].
+    """
+
+    enabled: bool = True
+    time_constant: float = 0.02
+    max_loop_gain: float = 1.0
+    max_speed: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("time_constant", "max_loop_gain", "max_speed"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ControlError(f"shear compensation {name} must be finite and > 0, got {v!r}")
+
+
+def compensation_scale(c_nn: float, k_pad: float, max_loop_gain: float) -> float:
+    """``α`` [1]: 1 when the loop gain ``C_nn k_ee <= max_loop_gain`` (a rigid boom has 0), else 0.
+
+    Args:
+        c_nn: boom compliance along the normal [m/N] (>= 0).
+        k_pad: pad contact stiffness ``k_ee`` [N/m] (> 0).
+        max_loop_gain: largest loop gain allowed [1] (> 0).
+    """
+    if not (math.isfinite(c_nn) and c_nn >= 0):
+        raise ControlError(f"C_nn must be finite and >= 0 [m/N], got {c_nn!r}")
+    if not (math.isfinite(k_pad) and k_pad > 0):
+        raise ControlError(f"k_pad must be finite and > 0 [N/m], got {k_pad!r}")
+    return 1.0 if c_nn * k_pad <= max_loop_gain else 0.0
+
+
+def shear_coupling(
+    J_c: np.ndarray, k_yaw: float, k_pitch: float, R_WT: np.ndarray, k_pad: float, max_loop_gain: float
+) -> tuple[float, float]:
+    """``(α C_nt, α C_nl)`` [m/N] for :meth:`ShearCompensation.update`.
+
+    Args:
+        J_c: tip Jacobian w.r.t. (yaw, pitch) at the (estimated) deflected boom (3, 2) [m/rad].
+        k_yaw: lumped yaw stiffness the controller assumes [N·m/rad].
+        k_pitch: lumped pitch stiffness [N·m/rad].
+        R_WT: task frame, columns ``(t, l, n)`` (``TaskFrame.R_WT``).
+        k_pad: pad contact stiffness ``k_ee`` [N/m].
+        max_loop_gain: :attr:`ShearGains.max_loop_gain` [1].
+    """
+    C = task_compliance(J_c, k_yaw, k_pitch, R_WT)
+    alpha = compensation_scale(float(C[2, 2]), k_pad, max_loop_gain)
+    return alpha * float(C[2, 0]), alpha * float(C[2, 1])
+
+
+class ShearCompensation:
+    r"""Normal feedforward ``v_{n,ff}`` [m/s] (toward the face) from the measured shear, one call per tick.
+
+    Args:
+        dt: tick [s].
+        gains: :class:`ShearGains`.
+    """
+
+    def __init__(self, dt: float, gains: ShearGains | None = None) -> None:
+        if not (math.isfinite(dt) and dt > 0):
+            raise ControlError(f"shear compensation dt must be finite and > 0, got {dt!r}")
+        self.dt = float(dt)
+        self.gains = gains or ShearGains()
+        self._a = 1.0 - math.exp(-self.dt / self.gains.time_constant)  # low-pass weight per tick
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the filter state (the next reading starts it: no step)."""
+        self._f: tuple[float, float] | None = None  # [N] filtered (f_t, f_l)
+        self.velocity = 0.0  # [m/s] last feedforward
+
+    def update(self, shear: tuple[float, float] | None, coupling: tuple[float, float, float] | None) -> float:
+        """This tick's feedforward [m/s].
+
+        Args:
+            shear: ``(f_t, f_l)`` the face's force on the pad along the stroke tangent and the lateral
+                axis [N], or ``None`` (no fresh reading: the feedforward is 0, the filter holds).
+            coupling: ``(α C_nt, α C_nl, ...)`` [m/N] (:func:`compensation_scale` applied), or ``None``.
+
+        Returns:
+            ``v_{n,ff}`` [m/s], positive toward the face, clamped to ``± max_speed``.
+        """
+        g = self.gains
+        if not g.enabled or shear is None or coupling is None:
+            self.velocity = 0.0
+            return 0.0
+        ft, fl = float(shear[0]), float(shear[1])
+        c_t, c_l = float(coupling[0]), float(coupling[1])
+        if not all(math.isfinite(v) for v in (ft, fl, c_t, c_l)):
+            self.velocity = 0.0
+            return 0.0
+        if self._f is None:
+            self._f = (ft, fl)
+            self.velocity = 0.0
+            return 0.0
+        a, (pt, pl) = self._a, self._f
+        self._f = (pt + a * (ft - pt), pl + a * (fl - pl))
+        # the change of the filtered shear with the current coupling (a coupling refreshed at 10 Hz
+        # while the shear is not zero must not step the servo)
+        v = (c_t * (self._f[0] - pt) + c_l * (self._f[1] - pl)) / self.dt
+        v = min(max(v, -g.max_speed), g.max_speed)
+        self.velocity = v
+        return v
