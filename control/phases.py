@@ -17,7 +17,8 @@ Monitors, on every tick:
 * **stale force**: no fresh reading (value ``None``/NaN, its timestamp not
   advancing, or older than ``stale_timeout``) for more than ``stale_after``
   (controller clock, so a constant sensor latency is fine) while pressing or approaching →
-  HOLD (zero velocity); ``resume_samples`` fresh readings in a row bring the
+  HOLD (no normal motion; the stroke controller may let a sweep's tangential motion glide on for a
+  short while, see :mod:`control.stroke_controller`); ``resume_samples`` fresh readings in a row bring the
   machine back to where it was; stale for more than ``stale_timeout`` →
   RETRACT. LIFTOFF and RETRACT move away from the face and ignore staleness;
 * **contact lost** (SETTLE, SWEEP): ``loss_samples`` fresh readings in a row

@@ -11,12 +11,28 @@ then report what the QP achieved with :meth:`StrokeController.take_achieved`
 Per phase: APPROACH ``v_n = approach_speed`` and an in-plane correction onto the stroke's
 (re)start point from the vision estimate (:meth:`TangentialLoop.approach_command`); SETTLE admittance; SWEEP
 admittance + tangential loop; LIFTOFF ``v_n = −liftoff_speed``; RETRACT
-``v_n = −retract_speed``; HOLD, DONE, ABORTED zero. At contact the
+``v_n = −retract_speed``; DONE, ABORTED zero; HOLD zero, except that a HOLD entered from SWEEP keeps
+the sweep's tangential motion for up to ``hold_glide`` (0.2 s) with ``v_n = 0`` (see below). At contact the
 admittance starts from the approach speed (bumpless) or, when that would make
 the force overshoot on a stiff contact, from ``ω_n (F_d − F)/k_eq`` (the
 fastest speed the critically damped force loop absorbs without overshoot). Leaving SWEEP pauses the
-tangential reference; the next SWEEP (after a HOLD or a re-approach) restarts
+tangential reference; the next SWEEP (after a re-approach, or a HOLD longer than ``hold_glide``) restarts
 it, with its ramp, from where the tip was.
+
+In SETTLE and SWEEP the admittance's ``v_n`` gets the friction-to-normal feedforward of
+:mod:`control.shear` (from the wrist sensor's shear, when :meth:`StrokeController.step` is given it):
+the boom deflection that friction changes cause along the normal is cancelled by the servo, so the
+contact looks like the ``k_eq`` the admittance is scheduled on whether the pad sticks or slides.
+
+Short force dropouts (issue 6 robustness: 100 ms every 3.7 s): stopping the sweep for each and restarting
+it with its ramp made the pad stick again each time (keepout mission, 1.2 m reach: RMS 0.51 N against
+0.12 N without dropouts). Gliding: for ``hold_glide`` the normal servo holds (the force is unknown, so
+nothing pushes) while the tangential reference runs on; the pad keeps sliding, its friction and so
+its normal force stay what they were (a sliding pad on a flat face: no friction change to couple into
+the normal), and when the readings come back the sweep continues without a restart. A stuck pad during
+the glide can change the force by at most ``|S_nt| v_t hold_glide`` (about 0.8 N on the 1.2 m boom,
+where ``S_nt ≈ k_ee tan θ``), well below ``force_limit − F_d``; after ``hold_glide`` the HOLD stops every
+motion as before and ``stale_timeout`` still retracts.
 """
 
 from __future__ import annotations
