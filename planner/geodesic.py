@@ -111,13 +111,18 @@ class GeodesicGrid:
         best = int(np.argmin(d))
         return int(cand[best]) if d[best] <= search else -1
 
-    def component(self, xy) -> int:
-        """Connected-component label of the open cell containing ``xy`` (-1 if that cell is closed)."""
+    def _component_labels(self) -> np.ndarray:
+        """Connected-component label of every cell (-1: closed); computed once."""
         if self._labels is None:
             from scipy.sparse.csgraph import connected_components
 
             _, labels = connected_components(self.graph, directed=False)
             self._labels = np.where(self.open, labels, -1)
+        return self._labels
+
+    def component(self, xy) -> int:
+        """Connected-component label of the open cell containing ``xy`` (-1 if that cell is closed)."""
+        self._component_labels()
         ix = min(self.nx - 1, max(0, int((float(xy[0]) - self.x0) // self.res)))
         iy = min(self.ny - 1, max(0, int((float(xy[1]) - self.y0) // self.res)))
         return int(self._labels[ix * self.ny + iy])
@@ -141,19 +146,117 @@ class GeodesicGrid:
                 out[i] = dist[k] + s_off + math.hypot(*(self.centres[k] - t[:2]))
         return out
 
-    def path(self, a_xy, b_xy, limit: float = np.inf) -> np.ndarray | None:
-        """Polyline (M, 2) [m] from ``a_xy`` to ``b_xy`` through open cells, or None if there is none."""
+    def path(self, a_xy, b_xy, limit: float = np.inf, window: bool = True) -> np.ndarray | None:
+        """Polyline (M, 2) [m] from ``a_xy`` to ``b_xy`` through open cells, or None if there is none.
+
+        With ``window`` the search first runs on a box of cells around the two
+        ends (grown until the box provably holds a shortest path, see
+        :meth:`_window_chain`), so its cost follows the leg, not the site; it
+        falls back to the whole grid when the box would cover it.
+        """
         s, t = self.node(a_xy), self.node(b_xy)
         if s < 0 or t < 0:
             return None
+        if window and self._component_labels()[s] != self._component_labels()[t]:
+            return None  # no path at all (the whole-grid search would find none either)
+        chain = self._window_chain(s, t, limit) if window else _FULL
+        if chain is _FULL:
+            chain = self._full_chain(s, t, limit)
+        if chain is None:
+            return None
+        cells = self.centres[chain]
+        return np.vstack([np.asarray(a_xy[:2], dtype=float), cells, np.asarray(b_xy[:2], dtype=float)])
+
+    def _full_chain(self, s: int, t: int, limit: float) -> list[int] | None:
+        """Cells from ``s`` to ``t`` of a shortest path over the whole grid, or None."""
         dist, pred = dijkstra(self.graph, directed=True, indices=s, limit=limit, return_predecessors=True)
         if not np.isfinite(dist[t]):
             return None
         chain = [t]
         while chain[-1] != s:
             chain.append(int(pred[chain[-1]]))
-        cells = self.centres[chain[::-1]]
-        return np.vstack([np.asarray(a_xy[:2], dtype=float), cells, np.asarray(b_xy[:2], dtype=float)])
+        return chain[::-1]
+
+    def _window_chain(self, s: int, t: int, limit: float):
+        """Shortest path ``s -> t`` on a box of cells around both ends, or :data:`_FULL`.
+
+        Every edge costs at least the distance between its cell centres (the
+        clearance factor is >= 1), so a path that leaves the box through a cell
+        beyond one of its sides costs at least the detour to that side; when
+        the box's shortest path is strictly cheaper than every such detour it
+        is a shortest path of the whole grid. Otherwise the box doubles its
+        margin; once it would cover the grid, :data:`_FULL` tells the caller
+        to search the whole grid. Returns None when no path within ``limit``
+        exists (proved the same way).
+        """
+        nx, ny, res = self.nx, self.ny, self.res
+        sx, sy = divmod(s, ny)
+        tx, ty = divmod(t, ny)
+        span = max(abs(sx - tx), abs(sy - ty))
+        pad = max(math.ceil(WINDOW_PAD / res), span // 2 + 1)
+        xs = self.x0 + (sx + 0.5) * res
+        ys = self.y0 + (sy + 0.5) * res
+        xt = self.x0 + (tx + 0.5) * res
+        yt = self.y0 + (ty + 0.5) * res
+        while True:
+            i0, i1 = max(0, min(sx, tx) - pad), min(nx, max(sx, tx) + pad + 1)
+            j0, j1 = max(0, min(sy, ty) - pad), min(ny, max(sy, ty) + pad + 1)
+            if i0 == 0 and j0 == 0 and i1 == nx and j1 == ny:
+                return _FULL
+            # the cheapest way out of the box and back: through the nearest cell column / row beyond a side
+            exits = [np.inf]
+            if i0 > 0:
+                exits.append(xs + xt - 2.0 * (self.x0 + (i0 - 0.5) * res))
+            if i1 < nx:
+                exits.append(2.0 * (self.x0 + (i1 + 0.5) * res) - xs - xt)
+            if j0 > 0:
+                exits.append(ys + yt - 2.0 * (self.y0 + (j0 - 0.5) * res))
+            if j1 < ny:
+                exits.append(2.0 * (self.y0 + (j1 + 0.5) * res) - ys - yt)
+            exit_cost = min(exits) * (1.0 - 1e-12) - 1e-9
+            sub, wy = self._window_graph(i0, i1, j0, j1)
+            ls = (sx - i0) * wy + (sy - j0)
+            lt = (tx - i0) * wy + (ty - j0)
+            dist, pred = dijkstra(sub, directed=True, indices=ls, limit=limit, return_predecessors=True)
+            d = float(dist[lt])
+            if math.isfinite(d) and d < exit_cost:
+                chain = [lt]
+                while chain[-1] != ls:
+                    chain.append(int(pred[chain[-1]]))
+                li = np.array(chain[::-1], dtype=np.int64)
+                wx, wy_ = np.divmod(li, wy)
+                return ((wx + i0) * ny + (wy_ + j0)).tolist()
+            if not math.isfinite(d) and exit_cost > limit:
+                return None  # any path would leave the box and cost more than the limit
+            pad *= 2
+
+    def _window_graph(self, i0: int, i1: int, j0: int, j1: int) -> tuple[csr_matrix, int]:
+        """The graph restricted to cells ``ix`` in ``[i0, i1)``, ``iy`` in ``[j0, j1)``, numbered
+        ``(ix - i0) * (j1 - j0) + (iy - j0)`` (the global order), and the window's ``ny``."""
+        ny = self.ny
+        wx, wy = i1 - i0, j1 - j0
+        rows = (np.arange(i0, i1)[:, None] * ny + np.arange(j0, j1)[None, :]).ravel()
+        g = self.graph
+        start, stop = g.indptr[rows], g.indptr[rows + 1]
+        counts = stop - start
+        # gather the rows' entries in order
+        offs = np.repeat(start - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+        take = np.arange(int(counts.sum()), dtype=np.int64) + offs
+        cols = g.indices[take].astype(np.int64)
+        data = g.data[take]
+        row_local = np.repeat(np.arange(len(rows), dtype=np.int64), counts)
+        cx, cy = np.divmod(cols, ny)
+        inside = (cx >= i0) & (cx < i1) & (cy >= j0) & (cy < j1)
+        local = (cx[inside] - i0) * wy + (cy[inside] - j0)
+        n = wx * wy
+        sub = csr_matrix((data[inside], (row_local[inside], local)), shape=(n, n))
+        return sub, wy
+
+
+#: margin of the first search window around a leg's ends [m] (it doubles until it provably suffices)
+WINDOW_PAD = 6.0
+#: sentinel of :meth:`GeodesicGrid._window_chain`: search the whole grid
+_FULL = object()
 
 
 def _centre_clearance(checker: FootprintChecker, res: float, centres: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy import sparse
+from scipy.spatial import cKDTree
 
 from control.errors import InputError, LunarsweepError
 from planner import __version__
@@ -557,9 +558,15 @@ def _build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray
     deploy = 0.0
     centers = np.array([p.center for p in scenario.panels], dtype=float).reshape(-1, 3)
     reach = boom_reach_radius(robot, max((max(p.width, p.height) for p in scenario.panels), default=0.0))
+    tree = cKDTree(centers[:, :2]) if len(centers) else None
     for pose, rows in timing_rows:
-        # the faces the boom could meet from this stance (the deploy and stow go around them)
-        near = np.flatnonzero(np.hypot(*(centers[:, :2] - pose[:2]).T) <= reach)
+        # the faces the boom could meet from this stance (the deploy and stow go around them): the
+        # k-d tree proposes (with a hair of slack), the same hypot test as a full scan decides
+        near = np.zeros(0, dtype=np.int64)
+        if tree is not None:
+            near = np.sort(np.asarray(tree.query_ball_point(pose[:2], reach * (1.0 + 1e-9) + 1e-9),
+                                      dtype=np.int64))
+            near = near[np.hypot(*(centers[near, :2] - pose[:2]).T) <= reach]
         s_t, d_t = stance_times(rows, robot, pose, [scenario.panels[i] for i in near])
         sweep += s_t
         deploy += d_t

@@ -239,21 +239,21 @@ def _tiled(a: sparse.csr_matrix, positions: np.ndarray, tile: float) -> np.ndarr
     """
     a_csr = a.tocsr()
     a_csc = a.tocsc()
+    a_csc.sort_indices()
     n_rows = a.shape[0]
     key = np.floor(np.asarray(positions, dtype=float) / tile).astype(np.int64)
-    tiles = sorted({(int(ky), int(kx)) for kx, ky in key})
+    tiles, tile_rows = _tile_rows(key)
     covered = np.zeros(n_rows, dtype=bool)
     chosen: list[int] = []
-    for ky, kx in tiles:
-        rows = np.flatnonzero((key[:, 0] == kx) & (key[:, 1] == ky) & ~covered)
+    for rows_t in tile_rows:
+        rows = rows_t[~covered[rows_t]]
         if not len(rows):
             continue
         sub = a_csr[rows]
         cols = np.unique(sub.indices)
         sub = sub[:, cols]
         # how many uncovered rows elsewhere each column would also cover (tie-breaker)
-        outside = np.asarray(a_csc[:, cols][~covered].sum(axis=0)).ravel() - np.asarray(
-            sub.sum(axis=0)).ravel()
+        outside = _uncovered_per_column(a_csc, cols, covered) - np.asarray(sub.sum(axis=0)).ravel()
         keep = _undominated_columns(sub, outside)
         cols, sub, outside = cols[keep], _dedupe_rows(sub[:, keep]), outside[keep]
         cost = np.ones(len(cols)) if TILE_COST_EPS == 0 else 1.0 - TILE_COST_EPS * outside / max(
@@ -264,31 +264,69 @@ def _tiled(a: sparse.csr_matrix, positions: np.ndarray, tile: float) -> np.ndarr
             covered[a_csc.indices[a_csc.indptr[c]:a_csc.indptr[c + 1]]] = True
     chosen = [int(c) for c in _drop_redundant(a_csc, chosen)]
     for _ in range(TILE_PASSES):
-        chosen = _improve_tiles(a_csr, a_csc, key, tiles, chosen)
+        chosen = _improve_tiles(a_csr, a_csc, key, tiles, chosen, tile_rows)
     return np.asarray(sorted(chosen), dtype=np.int64)
 
 
+def _tile_rows(key: np.ndarray) -> tuple[list[tuple[int, int]], list[np.ndarray]]:
+    """Tiles ``(ky, kx)`` in sorted order and the (ascending) rows of each, from the row tile keys (E, 2)."""
+    key = np.asarray(key, dtype=np.int64).reshape(-1, 2)
+    if not len(key):
+        return [], []
+    order = np.lexsort((np.arange(len(key)), key[:, 0], key[:, 1]))  # by ky, then kx, then row
+    k = key[order]
+    cut = np.flatnonzero(np.any(k[1:] != k[:-1], axis=1)) + 1
+    starts = np.concatenate([[0], cut])
+    tiles = [(int(k[i, 1]), int(k[i, 0])) for i in starts]
+    return tiles, np.split(order, cut)
+
+
+def _column_rows(a_csc: sparse.csc_matrix, cols) -> np.ndarray:
+    """The row indices of the non-zeros of columns ``cols`` (concatenated, with repeats)."""
+    cols = np.asarray(cols, dtype=np.int64)
+    if not len(cols):
+        return np.zeros(0, dtype=np.int64)
+    start, stop = a_csc.indptr[cols], a_csc.indptr[cols + 1]
+    counts = stop - start
+    offs = np.repeat(start - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    return a_csc.indices[np.arange(int(counts.sum()), dtype=np.int64) + offs]
+
+
+def _uncovered_per_column(a_csc: sparse.csc_matrix, cols: np.ndarray, covered: np.ndarray) -> np.ndarray:
+    """For each column of ``cols``, how many rows it covers that ``covered`` marks False (float)."""
+    counts = np.diff(a_csc.indptr)[cols]
+    rows = _column_rows(a_csc, cols)
+    owner = np.repeat(np.arange(len(cols)), counts)
+    return np.bincount(owner, weights=(~covered[rows]).astype(float), minlength=len(cols))
+
+
 def _improve_tiles(a_csr: sparse.csr_matrix, a_csc: sparse.csc_matrix, key: np.ndarray, tiles: list,
-                   chosen: list[int]) -> list[int]:
-    """One pass of re-solving, tile by tile, the picks that touch the tile with all others fixed."""
+                   chosen: list[int], tile_rows: list[np.ndarray] | None = None) -> list[int]:
+    """One pass of re-solving, tile by tile, the picks that touch the tile with all others fixed.
+
+    The number of chosen columns covering every row is kept up to date, so a
+    tile costs what its rows and picks touch, not the whole matrix.
+    """
+    if tile_rows is None:
+        tiles, tile_rows = _tile_rows(key)
     chosen_set = set(chosen)
-    for ky, kx in tiles:
-        in_tile = (key[:, 0] == kx) & (key[:, 1] == ky)
-        rows_t = np.flatnonzero(in_tile)
+    n_rows = a_csr.shape[0]
+    count = np.bincount(_column_rows(a_csc, sorted(chosen_set)), minlength=n_rows)  # picks per row
+    for rows_t in tile_rows:
         if not len(rows_t):
             continue
         touching = np.unique(a_csr[rows_t].indices)
         freed = sorted(c for c in touching.tolist() if c in chosen_set)
         if len(freed) <= 1:
             continue
-        fixed = sorted(chosen_set.difference(freed))
-        cover_fixed = np.zeros(a_csr.shape[0], dtype=bool)
-        if fixed:
-            cover_fixed[np.unique(a_csc[:, fixed].indices)] = True
-        need = np.unique(a_csc[:, freed].indices)
-        need = need[~cover_fixed[need]]
+        freed_rows = _column_rows(a_csc, freed)
+        need = np.unique(freed_rows)
+        # rows the fixed picks cover: more picks cover them than the freed ones
+        by_freed = np.bincount(np.searchsorted(need, freed_rows), minlength=len(need))
+        need = need[count[need] - by_freed <= 0]
         if not len(need):
             chosen_set.difference_update(freed)
+            np.subtract.at(count, freed_rows, 1)
             continue
         sub = a_csr[need]
         cols = np.unique(sub.indices)
@@ -298,7 +336,9 @@ def _improve_tiles(a_csr: sparse.csr_matrix, a_csc: sparse.csc_matrix, key: np.n
         pick = cols[_exact_weighted(sub, np.ones(len(cols)), TILE_GAP)]
         if len(pick) < len(freed):
             chosen_set.difference_update(freed)
+            np.subtract.at(count, freed_rows, 1)
             chosen_set.update(int(c) for c in pick)
+            np.add.at(count, _column_rows(a_csc, pick), 1)
     return sorted(chosen_set)
 
 

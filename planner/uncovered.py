@@ -103,8 +103,13 @@ def _obstacle_text(names: list[str]) -> str:
     return ", ".join(out)
 
 
-def _uncovered_points(scenario: Scenario, lanes, table: ReachTable, pieces, k: int) -> np.ndarray:
-    """Mid-points of the cells of panel ``k``'s lanes that no stroke covers."""
+def _uncovered_points(scenario: Scenario, lanes, table: ReachTable, pieces, k: int,
+                      lane_ids: list[int] | None = None) -> np.ndarray:
+    """Mid-points of the cells of panel ``k``'s lanes that no stroke covers.
+
+    ``pieces`` may be all strokes or only panel ``k``'s; ``lane_ids``: panel ``k``'s lane
+    indices in order (None: found by scanning every lane).
+    """
     axis = scenario.mission.stroke_axis
     panel = scenario.panels[k]
     covered: dict[int, np.ndarray] = {}
@@ -114,11 +119,12 @@ def _uncovered_points(scenario: Scenario, lanes, table: ReachTable, pieces, k: i
         n_cells = len(table.params[p.lane]) - 1
         c = covered.setdefault(p.lane, np.zeros(n_cells, dtype=bool))
         c[p.k0:p.k1] = True
+    if lane_ids is None:
+        lane_ids = [i for i, ln in enumerate(lanes) if ln.panel == k]
     pts = []
     all_pts = []
-    for i, ln in enumerate(lanes):
-        if ln.panel != k:
-            continue
+    for i in lane_ids:
+        ln = lanes[i]
         s = table.params[i]
         mid = 0.5 * (s[:-1] + s[1:])
         c = covered.get(i, np.zeros(len(mid), dtype=bool))
@@ -164,7 +170,14 @@ def explain_uncovered(scenario: Scenario, lanes, table: ReachTable, pieces, all_
         if near is None:
             near = candidates_near(scenario, all_poses)
             checker = FootprintChecker(scenario)
-        pts = _uncovered_points(scenario, lanes, table, pieces, k)
+            # lanes and strokes by panel, once (a scan per uncovered panel would be quadratic)
+            lanes_of: dict[int, list[int]] = {}
+            for i, ln in enumerate(lanes):
+                lanes_of.setdefault(ln.panel, []).append(i)
+            pieces_of: dict[int, list] = {}
+            for p in pieces:
+                pieces_of.setdefault(lanes[p.lane].panel, []).append(p)
+        pts = _uncovered_points(scenario, lanes, table, pieces_of.get(k, []), k, lanes_of.get(k, []))
         if len(pts) > MAX_POINTS:
             pts = pts[np.linspace(0, len(pts) - 1, MAX_POINTS).round().astype(int)]
         where = _where(scenario, k, pts, area)
