@@ -74,6 +74,8 @@ class GeodesicGrid:
             else float(preferred)
         )
         factor = 1.0 + penalty * np.clip(pref - clear, 0.0, None) / pref
+        #: smallest cost factor of a move: an edge costs at least this times its length (window bound)
+        self._factor_min = min(1.0, float(factor.min())) if len(factor) else 1.0
         n = self.nx * self.ny
         ix, iy = np.divmod(np.arange(n), self.ny)
         rows, cols, wts = [], [], []
@@ -180,9 +182,10 @@ class GeodesicGrid:
     def _window_chain(self, s: int, t: int, limit: float):
         """Shortest path ``s -> t`` on a box of cells around both ends, or :data:`_FULL`.
 
-        Every edge costs at least the distance between its cell centres (the
-        clearance factor is >= 1), so a path that leaves the box through a cell
-        beyond one of its sides costs at least the detour to that side; when
+        Every edge costs at least the distance between its cell centres times
+        the smallest clearance factor (1 unless the penalty is negative), so a
+        path that leaves the box through a cell beyond one of its sides costs
+        at least the detour to that side (times that factor); when
         the box's shortest path is strictly cheaper than every such detour it
         is a shortest path of the whole grid. Otherwise the box doubles its
         margin; once it would cover the grid, :data:`_FULL` tells the caller
@@ -213,7 +216,9 @@ class GeodesicGrid:
                 exits.append(ys + yt - 2.0 * (self.y0 + (j0 - 0.5) * res))
             if j1 < ny:
                 exits.append(2.0 * (self.y0 + (j1 + 0.5) * res) - ys - yt)
-            exit_cost = min(exits) * (1.0 - 1e-12) - 1e-9
+            if self._factor_min <= 0.0:
+                return _FULL  # (a negative penalty) moves may cost nothing: no bound
+            exit_cost = min(exits) * self._factor_min * (1.0 - 1e-9) - 1e-9
             sub, wy = self._window_graph(i0, i1, j0, j1)
             ls = (sx - i0) * wy + (sy - j0)
             lt = (tx - i0) * wy + (ty - j0)

@@ -44,10 +44,10 @@ def _chain_cost(grid: GeodesicGrid, poly: np.ndarray) -> float:
     return float(sum(g[a, b] for a, b in zip(k[:-1], k[1:], strict=True)))
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_window_path_equals_whole_grid_path(seed):
+@pytest.mark.parametrize(("seed", "penalty"), [(0, 3.0), (1, 3.0), (2, 0.0), (3, -0.5)])
+def test_window_path_equals_whole_grid_path(seed, penalty):
     scn = _cluttered(seed)
-    grid = GeodesicGrid(FootprintChecker(scn))
+    grid = GeodesicGrid(FootprintChecker(scn), penalty=penalty)
     rng = np.random.default_rng(100 + seed)
     found = 0
     for k in range(60):
