@@ -548,6 +548,7 @@ class MissionRunner:
         ctx = _StrokeCtx(frame)
         ctx.shear_gain = ctrl.shear.gains.max_loop_gain  # (see control.shear)
         ctx.coupling = None
+        (tx, ty, tz), (lx, ly, lz) = frame.t.tolist(), frame.l.tolist()
         ctx.task = TipVelocityTask(frame.n, frame.t)
         ctx.contact_threshold = max(0.1 * fd, 4.0 * self.robot.force_noise)
         n_ev = 0
@@ -556,8 +557,13 @@ class MissionRunner:
             f = r.force
             _, k_eq = self._jac(ctx, f if f is not None else 0.0)
             wf = r.wrist_force
-            # the shear of the face on the pad in the task frame, for the friction decoupling
-            shear = None if wf is None else (float(wf @ frame.t), float(wf @ frame.l))
+            # the shear of the face on the pad in the task frame, for the friction decoupling (only
+            # where that is on: the coupling is None on the long booms)
+            if wf is None or ctx.coupling is None:
+                shear = None
+            else:
+                w0, w1, w2 = wf.tolist()
+                shear = (w0 * tx + w1 * ty + w2 * tz, w0 * lx + w1 * ly + w2 * lz)
             cmd = ctrl.step(
                 self.t,
                 f,
