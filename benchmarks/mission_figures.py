@@ -5,9 +5,16 @@ Runs the same plans and simulations as the tests (``tests/mission/test_missions.
 error per stroke [N], achieved coverage, mission time against the plan's estimate, peak force [N],
 smallest wheel load [N] and how each stroke ended. About a minute on 2 cores.
 
-    python benchmarks/mission_figures.py
+With ``--robust`` it also runs the robustness cases of the tests (``ROBUST``: the plant's boom, or
+boom and pad, stiffnesses x0.5 / x1.5 of what the controller assumes; 100 ms force dropouts) and
+prints per mission and case the RMS force error and peak per stroke, the peak force, whether every
+stroke finished, and the boom compliance scales the controller identified from the sag and put to
+use (``identified``; the truth is 1 / the stiffness scale). About 5 minutes more.
+
+    python benchmarks/mission_figures.py [--robust]
 """
 
+import re
 import sys
 from pathlib import Path
 
@@ -31,4 +38,22 @@ if __name__ == "__main__":
             f"max_force_N={m['max_force']:.2f} min_wheel_N={m['min_wheel_load']:.1f} "
             f"ends={[s['events'][-1]['event'] for s in m['strokes']]}"
         )
+    if "--robust" in sys.argv[1:]:
+        for name in tm.SCENARIOS:
+            for case, pert in tm.ROBUST.items():
+                sc, plan, m, _ = tm._run(name, pert)
+                used = [
+                    float(re.match(r"boom compliance x([0-9.]+)", e["detail"]).group(1))
+                    for e in m["events"]
+                    if e["event"] == "identify"
+                ]
+                print(
+                    f"robust {name:14s} {case:22s} "
+                    f"rms_N={[round(s['rms_force_error'] or float('nan'), 3) for s in m['strokes']]} "
+                    f"peak_N={[round(s['max_abs_force_error'] or float('nan'), 2) for s in m['strokes']]} "
+                    f"max_force_N={m['max_force']:.2f} tipped={m['tipped']} "
+                    f"finished={all(s['events'][-1]['event'] == 'done' for s in m['strokes'])} "
+                    f"identified={used}",
+                    flush=True,
+                )
     print(f"mission_figures worst_rms_force_error={worst:.3f}")

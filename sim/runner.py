@@ -37,10 +37,12 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from control.compliance import ComplianceEstimator
 from control.errors import ControlError, InputError, LunarsweepError
 from control.params import MissionParams
 from control.phases import Phase, PhaseConfig
@@ -104,6 +106,8 @@ ALIGN_PLANE_TOL = 0.03  # [m]
 ALIGN_SWING_TOL = 0.03
 #: at most this many looks (one bending period each) and corrective moves per stroke
 ALIGN_MAX_LOOKS = 5
+#: a compliance estimate is put to use when it moved by more than this fraction from the one in use
+COMPLIANCE_APPLY_STEP = 0.1
 
 
 class SimulationError(LunarsweepError):
@@ -157,6 +161,12 @@ class MissionRunner:
         )
         self.sensors = SensorSuite(self.plant, self.mission.tangential_rate, seed)
         self.sag = SagModel(self.robot, self.gravity)  # nominal: what the controller assumes
+        #: the robot as the controller currently believes it: the nominal one with the boom stiffnesses
+        #: identified from the sag the in-air looks see (control.compliance, :meth:`_identify`)
+        self.ctrl_robot = self.robot
+        self.compliance = ComplianceEstimator(self.robot.vision_noise)
+        self._applied_scale = 1.0
+        self._aim_rigid: np.ndarray | None = None
         self.rates = np.asarray(self.robot.joint_rates, dtype=float)
         self.t = 0.0
         self.tick = 0
@@ -412,18 +422,19 @@ class MissionRunner:
         q_rigid = inverse(base, point, self.robot)
         q_rigid = np.clip(q_rigid, self.robot.joint_lower, self.robot.joint_upper)
         self._aim_point = forward(base, q_rigid, self.robot)
+        self._aim_rigid = q_rigid
         return np.clip(
             self.sag.servo_for(float(base[2]), q_rigid, force_world) + self._aim_bias,
             self.robot.joint_lower,
             self.robot.joint_upper,
         )
 
-    def _look(self, window: float) -> tuple[np.ndarray, float] | str:
+    def _look(self, window: float) -> tuple[np.ndarray, float, int] | str:
         """Hold the boom still and average the vision estimates over ``window`` [s] of capture time.
 
         Returns:
-            ``(mean pad position (3,) [m], swing [m])`` with the swing the largest deviation from
-            the mean; ``"collision"`` when the force sensor felt one meanwhile; ``"blind"`` when
+            ``(mean pad position (3,) [m], swing [m], frames)`` with the swing the largest deviation
+            from the mean; ``"collision"`` when the force sensor felt one meanwhile; ``"blind"`` when
             fewer than two vision frames came.
         """
         bumped = self._bump_detector()
@@ -446,7 +457,52 @@ class MissionRunner:
             return "blind"
         pts = np.asarray(frames)
         mean = pts.mean(axis=0)
-        return mean, float(np.max(np.linalg.norm(pts - mean, axis=1)))
+        return mean, float(np.max(np.linalg.norm(pts - mean, axis=1))), len(frames)
+
+    def _identify(self, mean: np.ndarray, frames: int) -> None:
+        """Update the boom compliance estimate from one look (:mod:`control.compliance`).
+
+        The measured sag is the look's mean pad position minus the rigid forward kinematics of the
+        encoders (held still during the look); the model's is the sag model's deflection at the same
+        joints with the stiffnesses divided by the trial scale. A new estimate is put to use (sag
+        model, ``k_eq`` and shear coupling, stability guard, whole-body QP) when it differs from the
+        one in use by more than :data:`COMPLIANCE_APPLY_STEP` and by more than twice its own standard
+        deviation; the aim offset of the stance is shifted so that the servo command at the current
+        aim point stays what it was (the offset had absorbed the old model's error there).
+        """
+        base, q = self.readings.base, np.array(self.readings.q, dtype=float)
+        yaw, nominal, g = float(base[2]), self.robot, self.gravity
+        p_rigid = forward(base, q, nominal)
+
+        def predict(scale: float) -> np.ndarray:
+            model = SagModel(self._scaled_robot(scale), g)
+            d = model.delta(yaw, q)
+            if not np.any(d):  # no equilibrium (SagModel returns zeros): the look says nothing
+                return np.full(3, math.nan)
+            return forward(base, np.array([q[0] + d[0], q[1] + d[1], q[2]]), nominal) - p_rigid
+
+        s = self.compliance.add(np.asarray(mean, dtype=float) - p_rigid, predict, frames)
+        sigma = self.compliance.sigma
+        step = abs(s - self._applied_scale)
+        if step <= COMPLIANCE_APPLY_STEP * self._applied_scale or step <= 2.0 * sigma:
+            return
+        robot = self._scaled_robot(s)
+        sag = SagModel(robot, g)
+        if self._aim_rigid is not None:
+            self._aim_bias -= sag.servo_for(yaw, self._aim_rigid) - self.sag.servo_for(yaw, self._aim_rigid)
+        self.sag, self.ctrl_robot, self._applied_scale = sag, robot, s
+        if self.wbc is not None:
+            self.wbc.set_boom_stiffness(robot.yaw_stiffness, robot.pitch_stiffness)
+        self._event(
+            "identify",
+            f"boom compliance x{s:.2f} (+-{sigma:.2f}) of the assumed after {self.compliance.looks} "
+            f"look(s): stiffnesses now yaw {robot.yaw_stiffness:.0f}, pitch {robot.pitch_stiffness:.0f} N*m/rad",
+        )
+
+    def _scaled_robot(self, scale: float) -> RobotParams:
+        """The nominal robot with both boom springs' compliance times ``scale``."""
+        r = self.robot
+        return replace(r, yaw_stiffness=r.yaw_stiffness / scale, pitch_stiffness=r.pitch_stiffness / scale)
 
     def _align(self, target: np.ndarray, q_servo: np.ndarray, frame) -> bool:
         """In-air alignment on vision before the approach: look, correct, look again.
@@ -479,7 +535,8 @@ class MissionRunner:
             if seen == "blind":
                 self._event("align", "no vision frames: approaching on the sag model alone")
                 return True
-            mean, swing = seen
+            mean, swing, frames = seen
+            self._identify(mean, frames)
             err = target - mean
             e_n = float(err @ n)
             e_p = float(np.linalg.norm(err - e_n * n))
@@ -652,7 +709,7 @@ class MissionRunner:
         ctx.guard_tick = self.tick
         base = self.readings.base
         m = deflected_margin_force(
-            float(base[2]), self.readings.q, force * ctx.frame.n, self.robot, self.gravity
+            float(base[2]), self.readings.q, force * ctx.frame.n, self.ctrl_robot, self.gravity
         )
         if m < self.robot.stability_margin:
             return f"stability margin {m:.3f} m below {self.robot.stability_margin:.3f} m"
@@ -668,7 +725,7 @@ class MissionRunner:
                 base_yaw, self.readings.q, max(force, 0.0) * ctx.frame.n
             )
             J_c = boom_jacobian(base_yaw, q_act)[:, :2]
-            rb = self.robot
+            rb = self.ctrl_robot
             ky, kp, kpad = rb.yaw_stiffness, rb.pitch_stiffness, rb.pad_stiffness
             ctx.k_eq = task_stiffness(J_c, ky, kp, ctx.frame.n, kpad)
             # friction-to-normal coupling of the nominal compliances, where its loop gain is low

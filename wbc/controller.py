@@ -41,6 +41,7 @@ predicted stability margin after the step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import operator
 from collections.abc import Sequence
@@ -201,6 +202,20 @@ class WholeBodyController:
     def reset(self) -> None:
         """Forget the deflection warm start (e.g. after a jump in the sensed state)."""
         self._delta = (0.0, 0.0)
+
+    def set_boom_stiffness(self, yaw: float, pitch: float) -> None:
+        """Use these lumped boom stiffnesses [N·m/rad] from the next tick on (an identified boom).
+
+        Only the statics read them (deflection, the deflected CoM and its linearisation); the
+        kinematic and mass model is unchanged. The deflection warm start is kept: it is a guess.
+
+        Raises:
+            WbcError: a stiffness that is not finite and > 0.
+        """
+        for name, k in (("yaw", yaw), ("pitch", pitch)):
+            if not (math.isfinite(k) and k > 0):
+                raise WbcError(f"{name} stiffness must be finite and > 0 [N*m/rad], got {k!r}")
+        self.robot = dataclasses.replace(self.robot, yaw_stiffness=float(yaw), pitch_stiffness=float(pitch))
 
     # ------------------------------------------------------------------ step
     def step(self, sensed: SensedState, top: Task, secondary: Sequence[Task] | None = None) -> WbcResult:

@@ -12,6 +12,7 @@ its own test, so a miss names the criterion and the figure.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -179,3 +180,34 @@ def test_robust_to_wrong_stiffness_and_force_dropouts(name, case, request):
     assert m["coverage_achieved"] >= 0.99 * m["coverage_planned"]
     if case.startswith("force"):
         assert any(e["event"] == "hold" for e in m["events"])  # the dropouts did hit contact phases
+
+
+def _identified(m: dict) -> list[float]:
+    """Compliance scales the runner put to use, in order (``identify`` events)."""
+    return [
+        float(re.match(r"boom compliance x([0-9.]+)", e["detail"]).group(1))
+        for e in m["events"]
+        if e["event"] == "identify"
+    ]
+
+
+def test_the_nominal_boom_is_left_as_assumed(mission):
+    """The looks at the sag find nothing to correct on the nominal plant (no identify event)."""
+    _, _, _, m, _ = mission
+    assert _identified(m) == []
+
+
+@pytest.mark.parametrize("case", [c for c in ROBUST if c.startswith(("stiffness", "all_"))])
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_a_wrong_boom_stiffness_is_identified_from_the_sag(name, case):
+    """The plant's boom springs are x0.5 or x1.5 (pad too or not): the compliance the controller puts
+    to use is within 10 % of the truth. On the long booms (3-10 m, centimetres of sag) it must be
+    found; on the 1.2 m boom (keep-out mission) the sag is about 2 cm against 5 mm of vision noise,
+    so an estimate may stay below the bar to be used, but one that is used must be right."""
+    pert = ROBUST[case]
+    truth = 1.0 / pert.pitch_stiffness_scale
+    _, _, m, _ = _run(name, pert)
+    used = _identified(m)
+    if name != "keepout_drive":
+        assert used, "no identify event"
+    assert all(s == pytest.approx(truth, rel=0.10) for s in used), used

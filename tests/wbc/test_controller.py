@@ -10,6 +10,7 @@ from wbc import stability
 from wbc.controller import SensedState, WholeBodyController
 from wbc.cop import linearise_cop
 from wbc.deflection import deflect, deflected_q
+from wbc.errors import WbcError
 from wbc.model import RobotModel
 from wbc.solvers import available, get_backend
 from wbc.tasks import BaseHoldTask, BasePathTask, BoomJointTask, BoomPostureTask, TickContext, TipVelocityTask
@@ -334,3 +335,21 @@ def test_drive_a_reeds_shepp_style_path_with_a_reversal(robot):
     assert went_backward
     assert task.done(pose)
     assert math.hypot(pose[0] - 1.0, pose[1]) < 0.05 and abs(pose[2]) < 0.05
+
+
+def test_an_identified_softer_boom_sags_more_in_the_qp(robot):
+    """set_boom_stiffness: the statics use the new springs from the next tick on (twice the
+    compliance, about twice the sag), the kinematic model stays; bad values are refused."""
+    ctrl = WholeBodyController(robot, LUNAR_G)
+    sensed = SensedState((0, 0, 0), (0.0, 0.2, 6.0), (0.0, 0.0, 0.0))
+    task = BoomJointTask((0.0, 0.2, 6.0))
+    before = ctrl.step(sensed, task)
+    ctrl.set_boom_stiffness(robot.yaw_stiffness / 2.0, robot.pitch_stiffness / 2.0)
+    after = ctrl.step(sensed, task)
+    assert before.ok and after.ok
+    assert after.deflection[1] < 0.0 and before.deflection[1] < 0.0  # the boom sags downward
+    assert after.deflection[1] / before.deflection[1] == pytest.approx(2.0, rel=0.15)
+    assert ctrl.robot.pitch_stiffness == robot.pitch_stiffness / 2.0
+    assert ctrl.robot.mass == robot.mass
+    with pytest.raises(WbcError, match="pitch stiffness"):
+        ctrl.set_boom_stiffness(100.0, 0.0)
