@@ -62,10 +62,13 @@ class ComplianceGains:
                 raise ControlError(f"compliance estimator {name} must be finite and > 0, got {v!r}")
         if not self.min_scale < 1.0 < self.max_scale:
             raise ControlError(
-                f"compliance estimator needs min_scale < 1 < max_scale, got {self.min_scale}, {self.max_scale}"
+                "compliance estimator needs min_scale < 1 < max_scale, "
+                f"got {self.min_scale}, {self.max_scale}"
             )
         if not (isinstance(self.iterations, int) and self.iterations >= 1):
-            raise ControlError(f"compliance estimator iterations must be an int >= 1, got {self.iterations!r}")
+            raise ControlError(
+                f"compliance estimator iterations must be an int >= 1, got {self.iterations!r}"
+            )
 
 
 class ComplianceEstimator:

@@ -496,7 +496,8 @@ class MissionRunner:
         self._event(
             "identify",
             f"boom compliance x{s:.2f} (+-{sigma:.2f}) of the assumed after {self.compliance.looks} "
-            f"look(s): stiffnesses now yaw {robot.yaw_stiffness:.0f}, pitch {robot.pitch_stiffness:.0f} N*m/rad",
+            f"look(s): stiffnesses now yaw {robot.yaw_stiffness:.0f}, "
+            f"pitch {robot.pitch_stiffness:.0f} N*m/rad",
         )
 
     def _scaled_robot(self, scale: float) -> RobotParams:

@@ -82,7 +82,8 @@ def test_the_nonlinear_boom_statics_are_identified():
     rigid = forward(base, q, robot)
 
     def sag(scale: float) -> np.ndarray:
-        r = RobotParams(yaw_stiffness=robot.yaw_stiffness / scale, pitch_stiffness=robot.pitch_stiffness / scale)
+        k_y, k_p = robot.yaw_stiffness / scale, robot.pitch_stiffness / scale
+        r = RobotParams(yaw_stiffness=k_y, pitch_stiffness=k_p)
         d = deflect(0.0, q, np.zeros(3), r, g)
         assert d.converged
         return forward(base, np.array([q[0] + d.delta[0], q[1] + d.delta[1], q[2]]), robot) - rigid
