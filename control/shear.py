@@ -27,6 +27,14 @@ the boom's slow bending mode would ring or diverge. The compensation is therefor
 ``G <= max_loop_gain`` (``α = 1``, else ``α = 0``): on short stiff booms. (A scaled-down ``α =
 max_loop_gain / G`` on the long booms was tried: at ``α G = 1`` the tilted-row sweep-start peak rose
 from 0.71 N to 1.01 N, at 0.5 to 0.88 N; a small fraction of the decoupling buys nothing there.)
+
+The gate is 2, not 1: on the 1.2 m boom ``G`` grows with the pitch along the stroke, and at a gate of 1
+a boom softer than assumed (or identified as softer, :mod:`control.compliance`) crossed it mid-sweep;
+the decoupling then switched off under a stuck pad and the stick-slip it had held back rang at the
+boom's bending mode. Keep-out mission RMS per stroke at gates 1 / 2 / 3 / 5, plant nominal, boom x0.5,
+boom and pad x0.5, all x1.5: 0.103 / 0.097 / 0.099 / 0.101 N, 0.224 / 0.190 / 0.193 / 0.195 N,
+0.422 / 0.256 / 0.253 / 0.257 N, 0.143 / 0.133 / 0.134 / 0.131 N (0.5: 0.404 N and 0.506 N in the two
+softer cases; off entirely: 0.122, 0.94, 0.457, 0.182 N). The 3-10 m booms (``G`` >= 13) are not affected.
 """
 
 from __future__ import annotations
@@ -53,7 +61,7 @@ class ShearGains:
 
     enabled: bool = True
     time_constant: float = 0.02
-    max_loop_gain: float = 1.0
+    max_loop_gain: float = 2.0
     max_speed: float = 0.02
 
     def __post_init__(self) -> None:
