@@ -332,6 +332,9 @@ class Plant:
         # attribute access or a dict look-up per step costs more than the arithmetic it feeds).
         d = self.data
         self._dt = float(m.opt.timestep)
+        self._steps_of: dict[float, int] = {}  # step duration [s] -> MuJoCo steps (Plant.step)
+        # wheel_loads: the model's friction cone is fixed once compiled (a pybind enum compare costs µs)
+        self._cone_pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._qpos = d.qpos
         self._ctrl = d.ctrl
         pad = self.body["pad"]
@@ -682,7 +685,12 @@ class Plant:
         physics step per 500 Hz control tick).
         """
         dt = self._dt
-        n = 1 if duration is None else max(1, int(round(duration / dt)))
+        if duration is None:
+            n = 1
+        else:  # the same durations come back every tick: the count is cached per duration
+            n = self._steps_of.get(duration)
+            if n is None:
+                n = self._steps_of[duration] = max(1, int(round(duration / dt)))
         m, d, qpos, ext_adr, mj_step = self.model, self.data, self._qpos, self._ext_adr, self._mj_step
         for _ in range(n):
             if not abs(float(qpos[ext_adr]) - self._ext_mass) < 1e-4:  # update_boom_mass's own test
@@ -811,7 +819,7 @@ class Plant:
             con = d.contact
             # a frictionless (condim 1) contact's normal force is its one constraint force, as
             # mj_contactForce reads it under the pyramidal cone; any other contact asks mj_contactForce
-            direct = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+            direct = self._cone_pyramidal
             efc = d.efc_force
             rows = zip(
                 con.geom1.tolist(),

@@ -251,7 +251,9 @@ class MissionRunner:
         tilt = p.base_tilt() if p.base_up_z() < p.tilt_check_z else 0.0
         if tick % LOG_EVERY == 0:
             wl = p.wheel_loads()
-            self.min_wheel = min(self.min_wheel, float(wl.min()))
+            loads = wl.tolist()
+            lo = min(loads) if not math.isnan(sum(loads)) else math.nan  # = float(wl.min()), cheaper
+            self.min_wheel = min(self.min_wheel, lo)
             tilt = p.base_tilt()
             L = self.log
             L["t"].append(t)
@@ -352,7 +354,8 @@ class MissionRunner:
                     for _ in range(int(0.5 / self.dt)):
                         self._step(phase, 0.0, 0.0, np.zeros(3))
                     return False
-                self._step(phase, float(res.qdot[0]), float(res.qdot[1]), res.qdot[2:5])
+                q0, q1, q2, q3, q4 = res.qdot.tolist()
+                self._step(phase, q0, q1, (q2, q3, q4))
             else:
                 self._step(phase, 0.0, 0.0, rate)
         # servo error correction: close the remaining gap on the encoders
@@ -594,11 +597,11 @@ class MissionRunner:
                     ctx.task.set_velocity(v_task)
                     res = self._wbc_step(ctx.task, f_world)
                     ctx.wbc_res, ctx.wbc_tick, ctx.wbc_phase = res, self.tick, ctrl.phase
-                    ctx.wbc_v = v_task.copy()
+                    ctx.wbc_v = v_task  # (cmd.vector is a new array every tick, never written to)
                     if not res.ok:
                         self.wbc_failures += 1
                         ctrl.abort(self.t, f"whole-body controller: {res.reason}")
-                    qd = res.qdot.copy()
+                    qd = res.qdot  # (only read: its values go to the plant as floats)
                     ach = res.achieved_task_velocity
                     clipped = res.top_residual > 1e-6
                 else:
@@ -616,11 +619,12 @@ class MissionRunner:
                     ach = res.achieved_task_velocity + dv
                 if clipped:
                     ctrl.take_achieved(ach)
+                q0, q1, q2, q3, q4 = qd.tolist()
                 self._step(
                     name,
-                    float(qd[0]),
-                    float(qd[1]),
-                    qd[2:5],
+                    q0,
+                    q1,
+                    (q2, q3, q4),
                     fd=fd if name in ("settle", "sweep", "hold") else math.nan,
                     vn=float(ach[0]),
                 )
