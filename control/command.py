@@ -25,6 +25,15 @@ class TaskCommand:
     v_l: float
     phase: int
 
+    @classmethod
+    def of(cls, v_n: float, v_t: float, v_l: float, phase: int) -> TaskCommand:
+        """``TaskCommand(v_n, v_t, v_l, phase)``, built for the control tick: the generated ``__init__`` of
+        a frozen dataclass sets each field through ``object.__setattr__``, several times slower than
+        filling the instance dict at once (the same object: equality, hash and repr are the fields')."""
+        cmd = object.__new__(cls)
+        cmd.__dict__.update(v_n=v_n, v_t=v_t, v_l=v_l, phase=phase)
+        return cmd
+
     @property
     def vector(self) -> np.ndarray:
         """``[v_n, v_t, v_l]`` [m/s]."""

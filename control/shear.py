@@ -134,7 +134,8 @@ class ShearCompensation:
             return 0.0
         ft, fl = float(shear[0]), float(shear[1])
         c_t, c_l = float(coupling[0]), float(coupling[1])
-        if not all(math.isfinite(v) for v in (ft, fl, c_t, c_l)):
+        # a finite sum has finite terms (a sum that overflows falls through to the term-wise check)
+        if not math.isfinite(ft + fl + c_t + c_l) and not all(map(math.isfinite, (ft, fl, c_t, c_l))):
             self.velocity = 0.0
             return 0.0
         if self._f is None:

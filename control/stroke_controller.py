@@ -95,7 +95,7 @@ class StrokeController:
         self._v_ff = 0.0  # [m/s] the shear feedforward in the last command's v_n
         self._phase = self.machine.phase
         self._travel = 0.0  # [m] normal travel since the phase began, + toward the face
-        self._v_cmd = np.zeros(3)  # [m/s] last command
+        self._v_n_cmd = 0.0  # [m/s] v_n of the last command
         self._achieved_n: float | None = None  # [m/s] what the WBC reported for the last command
         self._t: float | None = None
         self._tip_time: float | None = None  # capture time of the last vision estimate observed
@@ -184,7 +184,7 @@ class StrokeController:
         if self._t is not None:
             if not t > self._t:
                 raise ControlError(f"step time must increase: got {t} after {self._t}")
-            v_n_prev = self._achieved_n if self._achieved_n is not None else self._v_cmd[0]
+            v_n_prev = self._achieved_n if self._achieved_n is not None else self._v_n_cmd
             self._travel += v_n_prev * (t - self._t)
         self._t = t
         self._achieved_n = None
@@ -231,8 +231,8 @@ class StrokeController:
             v_n = -cfg.liftoff_speed
         elif phase == Phase.RETRACT:
             v_n = -cfg.retract_speed
-        self._v_cmd = np.array([v_n, v_t, v_l])
-        return TaskCommand(v_n=v_n, v_t=v_t, v_l=v_l, phase=int(phase))
+        self._v_n_cmd = v_n
+        return TaskCommand.of(v_n, v_t, v_l, int(phase))
 
     def _contact_speed(self, k_eq: float) -> float:
         r"""Normal speed the admittance starts from at contact [m/s].

@@ -101,6 +101,7 @@ class StabilityConstraint:
         self.hy = 0.5 * robot.track - self.margin
         self.dt = dt
         self.violated = False
+        self._g = self._g_flat = None  # the last G written and its flat view (None: not contiguous)
 
     def slack(self, cop: np.ndarray | tuple) -> tuple[float, float, float, float]:
         """Distance of ``cop`` to each margin line [m], positive inside (order of :data:`EDGE_NAMES`)."""
@@ -118,8 +119,10 @@ class StabilityConstraint:
         a0, a1, a2, a3, a4 = dt * a0, dt * a1, dt * a2, dt * a3, dt * a4
         b0, b1, b2, b3, b4 = dt * b0, dt * b1, dt * b2, dt * b3, dt * b4
         rows = (a0, a1, a2, a3, a4, -a0, -a1, -a2, -a3, -a4, b0, b1, b2, b3, b4, -b0, -b1, -b2, -b3, -b4)
-        if G.flags.c_contiguous:  # one flat write (cheaper than the nested one)
-            G.reshape(-1)[:] = rows
+        if G is not self._g:  # (the controller passes the same arrays every tick: the view is kept)
+            self._g, self._g_flat = G, (G.reshape(-1) if G.flags.c_contiguous else None)
+        if self._g_flat is not None:  # one flat write (cheaper than the nested one)
+            self._g_flat[:] = rows
         else:
             G[:] = (rows[0:5], rows[5:10], rows[10:15], rows[15:20])
         cx, cy = lin.cop

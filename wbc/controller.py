@@ -348,8 +348,14 @@ class WholeBodyController:
                 xs = x1
             dc = self._cop_change(xs, lin)
         achieved = np.dot(a_top, xs)
-        r = achieved - b_top
-        resid = math.sqrt(np.dot(r, r))
+        if len(b_top) == 3:  # |achieved - b_top| in floats: the same sum of squares as np.dot's (3 terms)
+            r0, r1, r2 = achieved.tolist()
+            b0, b1, b2 = b_top.tolist()
+            r0, r1, r2 = r0 - b0, r1 - b1, r2 - b2
+            resid = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        else:
+            r = achieved - b_top
+            resid = math.sqrt(np.dot(r, r))
         c0 = lin.cop
         cx1, cy1 = c0[0] + dc[0], c0[1] + dc[1]
         hx, hy = stab.hx, stab.hy
