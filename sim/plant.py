@@ -730,6 +730,11 @@ class Plant:
         """True pad contact point (site frame) [m]."""
         return self.data.xpos[self.body["pad"]].copy()
 
+    def pad_xyz(self) -> tuple[float, float, float]:
+        """:meth:`pad_position` as three floats (no array: read at the control rate)."""
+        x, y, z = self._pad_xpos.tolist()
+        return x, y, z
+
     def pad_axis(self) -> np.ndarray:
         """Unit boom axis at the pad (site frame)."""
         return self.data.xmat[self.body["pad"]].reshape(3, 3)[:, 0].copy()

@@ -86,6 +86,7 @@ FORCE_STALE = 0.5
 LOSS_TIME = 0.3
 #: log decimation: one log row every this many control ticks
 LOG_EVERY = 5
+_new = tuple.__new__  # _new(SensedState, values) = SensedState(*values), without namedtuple's Python-level __new__
 #: gain of the in-plane position hold during approach and settle [1/s]
 HOLD_GAIN = 1.0
 #: extra approach distance beyond the standoff before giving up [m]
@@ -170,8 +171,10 @@ class MissionRunner:
         self.events: list[dict] = []
         self.raster = CoverageRaster(scenario.panels, self.robot.pad_width)
         self.panel_index = {p.id: k for k, p in enumerate(scenario.panels)}
-        self._last_mark: tuple[int, np.ndarray] | None = None
+        self._last_mark: tuple[int, tuple[float, float]] | None = None
         self._tangent_uv = np.array([0.0, 1.0])
+        # (centre, u, v) of each panel as floats, for the per-tick coverage mark
+        self._panel_axes = [(p.center.tolist(), p.u.tolist(), p.v.tolist()) for p in scenario.panels]
         #: servo offset [yaw, pitch, ext] the in-air alignment found at this stance (sag model and
         #: odometry errors), applied to the next stroke's aim; reset at every stance
         self._aim_bias = np.zeros(3)
@@ -277,17 +280,16 @@ class MissionRunner:
 
     def _mark_coverage(self, p: Plant) -> None:
         k = p.contact_panel
-        panel = self.scenario.panels[k]
-        d = p.data.xpos[p.body["pad"]] - panel.center
-        s = np.array([float(d @ panel.u), float(d @ panel.v)])
-        if (
-            self._last_mark is not None
-            and self._last_mark[0] == k
-            and np.hypot(*(s - self._last_mark[1])) < 0.005
-        ):
+        (cx, cy, cz), (ux, uy, uz), (vx, vy, vz) = self._panel_axes[k]
+        px, py, pz = p.pad_xyz()
+        dx, dy, dz = px - cx, py - cy, pz - cz
+        # the face coordinates (d @ u, d @ v) in floats: numpy's 3-term dot sums in this order
+        su, sv = dx * ux + dy * uy + dz * uz, dx * vx + dy * vy + dz * vz
+        last = self._last_mark
+        if last is not None and last[0] == k and np.hypot(su - last[1][0], sv - last[1][1]) < 0.005:
             return
-        self._last_mark = (k, s)
-        self.raster.mark(k, float(s[0]), float(s[1]), self._tangent_uv)
+        self._last_mark = (k, (su, sv))
+        self.raster.mark(k, su, sv, self._tangent_uv)
 
     def _event(self, name: str, detail: str = "") -> None:
         ev = {
@@ -646,7 +648,7 @@ class MissionRunner:
         fx, fy, fz = np.asarray(force_world).tolist()
         x, y, th = r.base.tolist()
         qy, qp, qe = r.q.tolist()
-        sensed = SensedState((x, y, th), (qy, qp, qe), (fx, fy, fz))
+        sensed = _new(SensedState, ((x, y, th), (qy, qp, qe), (fx, fy, fz)))  # = SensedState(...), cheaper
         return self.wbc.step(sensed, task, self._secondary)
 
     def _stability_guard(self, ctx, force: float) -> str | None:

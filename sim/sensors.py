@@ -31,6 +31,7 @@ from sim.plant import Plant
 
 #: normal draws per block of the force noise (3 per reading)
 _NOISE_BLOCK = 512
+_new = tuple.__new__  # _new(Readings, values) = Readings(*values), without namedtuple's Python-level __new__
 
 
 class Readings(NamedTuple):
@@ -145,5 +146,6 @@ class SensorSuite:
         p = self.plant
         f, age, f3 = self.force.read(p, t)
         tip, tip_t, fresh = self.vision.read(p, t)
-        # t, force, force_age, wrist_force, tip, tip_time, tip_fresh, q, base (positional: cheaper)
-        return Readings(t, f, age, f3, tip, tip_t, fresh, p.servo_q(), p.base_pose())
+        # t, force, force_age, wrist_force, tip, tip_time, tip_fresh, q, base; tuple.__new__ makes the same
+        # named tuple without the Python-level __new__ of namedtuple (half the cost; every tick)
+        return _new(Readings, (t, f, age, f3, tip, tip_t, fresh, p.servo_q(), p.base_pose()))

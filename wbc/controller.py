@@ -58,6 +58,9 @@ from wbc.solvers import DEFAULT_SOLVER, DaqpProblem, get_backend
 from wbc.tasks import BaseHoldTask, BoomPostureTask, Task, TickContext, TipVelocityTask
 
 _concatenate = np.concatenate
+#: ``_new(NT, values)`` is ``NT(*values)`` for a named tuple ``NT``, without namedtuple's Python-level
+#: ``__new__`` (a third of the cost; several per tick)
+_new = tuple.__new__
 #: constraint tolerance of an accepted solution
 FEASIBILITY_TOL = 1e-9
 #: the top task counts as met below this residual [m/s or rad/s]
@@ -286,7 +289,7 @@ class WholeBodyController:
         q_act = (qy + dy, qp + dp, qe)
         state, pad, com, jt, jc = self._kinematics(x, y, th, q_act[0], q_act[1], qe)
         self.last_state = state
-        ctx = TickContext(state, q_servo, pose, robot, dt)
+        ctx = _new(TickContext, (state, q_servo, pose, robot, dt))  # = TickContext(...) (see _new)
         # 2. tasks
         a_top, b_top = top.compute(ctx)
         normal = getattr(top, "normal", None)
@@ -370,7 +373,7 @@ class WholeBodyController:
                 )
             if resid > RESIDUAL_TOL:
                 reason += f"{top.name} clipped by: {', '.join(active) or 'conditioning (singular task)'}"
-        return WbcResult(xs, achieved, True, reason, pred, margin_now, resid, self._delta, active)
+        return _new(WbcResult, (xs, achieved, True, reason, pred, margin_now, resid, self._delta, active))
 
     # ------------------------------------------------------------ helpers
     def _secondary_objective(
