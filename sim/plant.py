@@ -345,8 +345,9 @@ class Plant:
         self._base_xmat = d.xmat[self._base_body]
         self._wrist_xmat = d.site_xmat[self._wrist_site]
         self._sensordata = d.sensordata
-        self._object_velocity = mujoco.mj_objectVelocity
-        self._obj_body = mujoco.mjtObj.mjOBJ_BODY
+        # the pad's spatial velocity (about its root's subtree CoM) and that CoM: _contact_wrench's pad velocity
+        self._pad_cvel = d.cvel[pad]
+        self._root_com = d.subtree_com[int(m.body_rootid[pad])]
         self._mj_step = mujoco.mj_step
         bf = self.body["pitch_flex"]
         self._boom_mass = m.body_mass[bf : bf + 1]
@@ -386,7 +387,6 @@ class Plant:
         self._prev_dist = [1.0] * len(self.panels)
         #: times the pad reached the inside of a panel other than through its face (no force applied)
         self.intrusions = 0
-        self._vel6 = np.zeros(6)
         # drive and servo references
         # (plain float lists: they are integrated at every physics step)
         self.base_ref = [float(v) for v in base_pose]  # drive position references (x, y, yaw)
@@ -622,9 +622,7 @@ class Plant:
             return
         pd = self._panel_data[hit]
         nx, ny, nz = pd[3], pd[4], pd[5]
-        vel = self._vel6
-        self._object_velocity(self.model, self.data, self._obj_body, self._pad, vel, 0)
-        _, _, _, vx, vy, vz = vel.tolist()
+        vx, vy, vz = self.pad_velocity_xyz()
         # alignment of the boom axis with the inward normal (the self-aligning wrist's range)
         xm = self._pad_xmat
         cos_align = -(float(xm[0]) * nx + float(xm[3]) * ny + float(xm[6]) * nz)
@@ -729,6 +727,19 @@ class Plant:
     def pad_position(self) -> np.ndarray:
         """True pad contact point (site frame) [m]."""
         return self.data.xpos[self.body["pad"]].copy()
+
+    def pad_velocity_xyz(self) -> tuple[float, float, float]:
+        """Linear velocity of the pad body's origin, site frame [m/s] (as of the last forward pass).
+
+        What ``mj_objectVelocity(body, world frame)`` returns (its last three), by its own operations
+        (``mju_transformSpatial``: ``v = v_c - (x_pad - c_root) x w`` from ``cvel`` about the root's subtree
+        CoM; equal bit for bit, ``tests/sim/test_plant.py``) without the binding's per-call cost.
+        """
+        wx, wy, wz, vx, vy, vz = self._pad_cvel.tolist()
+        px, py, pz = self._pad_xpos.tolist()
+        ox, oy, oz = self._root_com.tolist()
+        dx, dy, dz = px - ox, py - oy, pz - oz
+        return vx - (dy * wz - dz * wy), vy - (dz * wx - dx * wz), vz - (dx * wy - dy * wx)
 
     def pad_xyz(self) -> tuple[float, float, float]:
         """:meth:`pad_position` as three floats (no array: read at the control rate)."""

@@ -246,8 +246,8 @@ def test_bad_values_are_refused():
 
 
 def test_fast_readouts_equal_their_references():
-    """The per-tick read-outs (wrist_readout, base_up_z with tilt_check_z, servo_q, base_pose, wheel_loads)
-    equal the plain ones, at random configurations and tilts."""
+    """The per-tick read-outs (wrist_readout, base_up_z with tilt_check_z, servo_q, base_pose, wheel_loads,
+    pad_velocity_xyz, pad_xyz) equal the plain ones, at random configurations and tilts."""
     sc = load_scenario(ROOT / "scenarios" / "benchtop.yaml")
     robot = sc.robot
     plant = Plant(robot, sc.panels, G, base_pose=sc.site.start, q0=(0.0, 0.3, 1.0), settle=0.2)
@@ -284,6 +284,10 @@ def test_fast_readouts_equal_their_references():
                 mujoco.mj_contactForce(plant.model, plant.data, i, f6)
                 ref[list(plant.wheel_geoms).index(g)] += f6[0]
         assert np.array_equal(plant.wheel_loads(), ref)
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(plant.model, plant.data, mujoco.mjtObj.mjOBJ_BODY, plant.body["pad"], vel, 0)
+        assert plant.pad_velocity_xyz() == tuple(vel[3:].tolist())  # bit for bit
+        assert plant.pad_xyz() == tuple(plant.pad_position().tolist())
         n_loaded += int((ref > 0).sum() >= 2)
         q = plant.data.qpos
         assert plant.servo_q().tolist() == [q[plant.qadr[j]] for j in ("yaw_servo", "pitch_servo", "ext")]
