@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from control.errors import ControlError
-from control.stiffness import task_compliance
+from control.stiffness import _inverse_stiffness, _task_compliance
 
 
 @dataclass(frozen=True)
@@ -91,9 +91,34 @@ def shear_coupling(
         k_pad: pad contact stiffness ``k_ee`` [N/m].
         max_loop_gain: :attr:`ShearGains.max_loop_gain` [1].
     """
-    C = task_compliance(J_c, k_yaw, k_pitch, R_WT)
-    alpha = compensation_scale(float(C[2, 2]), k_pad, max_loop_gain)
-    return alpha * float(C[2, 0]), alpha * float(C[2, 1])
+    return ShearCoupling(k_yaw, k_pitch, R_WT, k_pad, max_loop_gain)(J_c)
+
+
+class ShearCoupling:
+    """:func:`shear_coupling` of one task frame and fixed stiffnesses, as a function of ``J_c`` alone:
+    the stiffnesses and the frame are checked once (the mission runner refreshes the coupling at 10 Hz
+    along a stroke); each call makes the same operations as :func:`control.stiffness.task_compliance`.
+
+    Args: those of :func:`shear_coupling` but ``J_c``.
+    """
+
+    def __init__(
+        self, k_yaw: float, k_pitch: float, R_WT: np.ndarray, k_pad: float, max_loop_gain: float
+    ) -> None:
+        R = np.asarray(R_WT, dtype=float)
+        if R.shape[-2:] != (3, 3):
+            raise ControlError(f"R_WT must have shape (..., 3, 3), got {R.shape}")
+        self._R, self._inv_k = R, _inverse_stiffness(k_yaw, k_pitch)
+        self._k_pad, self._max_loop_gain = k_pad, max_loop_gain
+
+    def __call__(self, J_c: np.ndarray) -> tuple[float, float]:
+        """``(α C_nt, α C_nl)`` [m/N] at the tip Jacobian ``J_c`` (3, 2) [m/rad]."""
+        J = np.asarray(J_c, dtype=float)
+        if J.shape[-2:] != (3, 2):
+            raise ControlError(f"J_c must have shape (..., 3, 2), got {J.shape}")
+        C = _task_compliance(J, self._inv_k, self._R)
+        alpha = compensation_scale(float(C[2, 2]), self._k_pad, self._max_loop_gain)
+        return alpha * float(C[2, 0]), alpha * float(C[2, 1])
 
 
 class ShearCompensation:

@@ -36,6 +36,37 @@ def _positive(name: str, value: np.ndarray | float, allow_inf: bool) -> np.ndarr
     return arr
 
 
+def _check_jc(J_c: np.ndarray) -> np.ndarray:
+    J = np.asarray(J_c, dtype=float)
+    if J.shape[-2:] != (3, 2):
+        raise ControlError(f"J_c must have shape (..., 3, 2) (tip xyz w.r.t. yaw, pitch), got {J.shape}")
+    if not np.all(np.isfinite(J)):
+        raise ControlError("J_c contains NaN or infinite entries")
+    return J
+
+
+def _unit_normal(normal: np.ndarray) -> np.ndarray:
+    n = np.asarray(normal, dtype=float)
+    if n.shape[-1:] != (3,):
+        raise ControlError(f"normal must have shape (..., 3), got {n.shape}")
+    norm = np.linalg.norm(n, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(norm)) or np.any(norm < 1e-12):
+        raise ControlError(f"normal must be a finite non-zero vector, got {normal!r}")
+    return n / norm
+
+
+def _inverse_stiffness(k_yaw: float, k_pitch: float) -> np.ndarray:
+    """``[1/k_yaw, 1/k_pitch]`` [rad/(N·m)] (``inf`` = rigid: 0), shape ``(..., 2)``."""
+    c_yaw = 1.0 / _positive("k_yaw", k_yaw, allow_inf=True)  # [rad/(N·m)]
+    c_pitch = 1.0 / _positive("k_pitch", k_pitch, allow_inf=True)
+    return np.stack(np.broadcast_arrays(c_yaw, c_pitch), axis=-1)
+
+
+def _normal_compliance(J: np.ndarray, inv_k: np.ndarray, n: np.ndarray) -> np.ndarray:
+    g = np.einsum("...i,...ij->...j", n, J)  # nᵀ J_c, shape (..., 2) [m/rad]
+    return np.sum(g * g * inv_k, axis=-1)
+
+
 def tip_compliance(J_c: np.ndarray, k_yaw: float, k_pitch: float, normal: np.ndarray) -> np.ndarray:
     r"""Boom compliance along the face normal, ``nᵀ J_c K_c⁻¹ J_cᵀ n`` [m/N].
 
@@ -48,23 +79,9 @@ def tip_compliance(J_c: np.ndarray, k_yaw: float, k_pitch: float, normal: np.nda
     Returns:
         ``1/k_x`` [m/N], shape ``(...)``; 0 when the boom is rigid along ``n``.
     """
-    J = np.asarray(J_c, dtype=float)
-    if J.shape[-2:] != (3, 2):
-        raise ControlError(f"J_c must have shape (..., 3, 2) (tip xyz w.r.t. yaw, pitch), got {J.shape}")
-    if not np.all(np.isfinite(J)):
-        raise ControlError("J_c contains NaN or infinite entries")
-    n = np.asarray(normal, dtype=float)
-    if n.shape[-1:] != (3,):
-        raise ControlError(f"normal must have shape (..., 3), got {n.shape}")
-    norm = np.linalg.norm(n, axis=-1, keepdims=True)
-    if not np.all(np.isfinite(norm)) or np.any(norm < 1e-12):
-        raise ControlError(f"normal must be a finite non-zero vector, got {normal!r}")
-    n = n / norm
-    c_yaw = 1.0 / _positive("k_yaw", k_yaw, allow_inf=True)  # [rad/(N·m)]
-    c_pitch = 1.0 / _positive("k_pitch", k_pitch, allow_inf=True)
-    inv_k = np.stack(np.broadcast_arrays(c_yaw, c_pitch), axis=-1)
-    g = np.einsum("...i,...ij->...j", n, J)  # nᵀ J_c, shape (..., 2) [m/rad]
-    return np.sum(g * g * inv_k, axis=-1)
+    J = _check_jc(J_c)
+    n = _unit_normal(normal)
+    return _normal_compliance(J, _inverse_stiffness(k_yaw, k_pitch), n)
 
 
 def task_stiffness(
@@ -86,6 +103,25 @@ def task_stiffness(
     c = tip_compliance(J_c, k_yaw, k_pitch, normal)
     k = 1.0 / (c + 1.0 / _positive("k_pad", k_pad, allow_inf=False))
     return float(k) if np.ndim(k) == 0 else k
+
+
+class NormalStiffness:
+    """:func:`task_stiffness` of one face normal and fixed stiffnesses, as a function of ``J_c`` alone:
+    the arguments are checked and the normal normalised once (the mission runner refreshes ``k_eq`` at
+    10 Hz along a stroke); each call makes the same operations as :func:`task_stiffness`.
+
+    Args: those of :func:`task_stiffness` but ``J_c``.
+    """
+
+    def __init__(self, k_yaw: float, k_pitch: float, normal: np.ndarray, k_pad: float) -> None:
+        self._n = _unit_normal(normal)
+        self._inv_k = _inverse_stiffness(k_yaw, k_pitch)
+        self._inv_pad = 1.0 / _positive("k_pad", k_pad, allow_inf=False)
+
+    def __call__(self, J_c: np.ndarray) -> np.ndarray | float:
+        """``k_eq`` [N/m] at the tip Jacobian ``J_c`` (..., 3, 2); a float for a single configuration."""
+        k = 1.0 / (_normal_compliance(_check_jc(J_c), self._inv_k, self._n) + self._inv_pad)
+        return float(k) if np.ndim(k) == 0 else k
 
 
 def rrp_tip_jacobian(
@@ -135,12 +171,9 @@ def task_compliance(J_c: np.ndarray, k_yaw: float, k_pitch: float, R_WT: np.ndar
     R = np.asarray(R_WT, dtype=float)
     if R.shape[-2:] != (3, 3):
         raise ControlError(f"R_WT must have shape (..., 3, 3), got {R.shape}")
-    inv_k = np.stack(
-        np.broadcast_arrays(
-            1.0 / _positive("k_yaw", k_yaw, allow_inf=True),
-            1.0 / _positive("k_pitch", k_pitch, allow_inf=True),
-        ),
-        axis=-1,
-    )
+    return _task_compliance(J, _inverse_stiffness(k_yaw, k_pitch), R)
+
+
+def _task_compliance(J: np.ndarray, inv_k: np.ndarray, R: np.ndarray) -> np.ndarray:
     G = np.einsum("...ji,...jk->...ik", R, J)  # task-frame Jacobian (..., 3, 2)
     return np.einsum("...ik,...k,...jk->...ij", G, inv_k, G)

@@ -55,12 +55,16 @@ class SagModel:
     def delta(self, base_yaw: float, q: np.ndarray, force_world=None) -> np.ndarray:
         """``(δ_yaw, δ_pitch)`` [rad]; zeros when the statics do not converge."""
         f = np.zeros(3) if force_world is None else np.asarray(force_world, dtype=float)
-        d = deflect(base_yaw, np.asarray(q, dtype=float), f, self.robot, self.gravity, delta0=self._warm)
+        return np.array(self._delta_pair(base_yaw, np.asarray(q, dtype=float), f))
+
+    def _delta_pair(self, base_yaw: float, q, f: np.ndarray) -> tuple[float, float]:
+        """:meth:`delta` as two floats, from servo joints ``q`` (3 numbers) and the force array ``f``."""
+        d = deflect(base_yaw, q, f, self.robot, self.gravity, delta0=self._warm)
         if not d.converged:
             self._warm = None
-            return np.zeros(2)
+            return 0.0, 0.0
         self._warm = d.delta
-        return np.array(d.delta)
+        return d.delta
 
     def actual(self, base_yaw: float, q: np.ndarray, force_world=None) -> np.ndarray:
         """Deflected boom joints ``q + [δ_yaw, δ_pitch, 0]``."""
@@ -71,24 +75,26 @@ class SagModel:
         """``(J_eff, q_actual)``: pad velocity per servo rate, the sag's own variation included.
 
         ``J_eff = J(q_a) (I + ∂δ/∂q_s)`` with ``q_a = q_s + δ(q_s)``; ``∂δ/∂q_s`` by central
-        differences of the statics (the sag grows with extension and changes with pitch).
+        differences of the statics (the sag grows with extension and changes with pitch). (Plain floats
+        for the steps and the differences: the same operations as on the arrays, elementwise.)
         """
         q = np.asarray(q, dtype=float)
-        d0 = self.delta(base_yaw, q, force_world)
+        f = np.zeros(3) if force_world is None else np.asarray(force_world, dtype=float)
+        d0y, d0p = self._delta_pair(base_yaw, q, f)
         warm = self._warm
-        dd = np.zeros((2, 3))
-        for j in range(3):
-            step = np.zeros(3)
-            step[j] = h
+        q0, q1, q2 = q.tolist()
+        h2 = 2 * h
+        cols = []  # column j of ∂δ/∂q_s: (∂δ_yaw/∂q_j, ∂δ_pitch/∂q_j)
+        for s0, s1, s2 in ((h, 0.0, 0.0), (0.0, h, 0.0), (0.0, 0.0, h)):
             self._warm = warm
-            dp = self.delta(base_yaw, q + step, force_world)
+            yp, pp = self._delta_pair(base_yaw, (q0 + s0, q1 + s1, q2 + s2), f)
             self._warm = warm
-            dm = self.delta(base_yaw, q - step, force_world)
-            dd[:, j] = (dp - dm) / (2 * h)
+            ym, pm = self._delta_pair(base_yaw, (q0 - s0, q1 - s1, q2 - s2), f)
+            cols.append(((yp - ym) / h2, (pp - pm) / h2))
         self._warm = warm
-        q_a = np.array([q[0] + d0[0], q[1] + d0[1], q[2]])
-        chain = np.eye(3)
-        chain[:2, :] += dd
+        q_a = np.array([q0 + d0y, q1 + d0p, q2])
+        (a0, b0), (a1, b1), (a2, b2) = cols
+        chain = np.array([[1.0 + a0, 0.0 + a1, 0.0 + a2], [0.0 + b0, 1.0 + b1, 0.0 + b2], [0.0, 0.0, 1.0]])
         return boom_jacobian(base_yaw, q_a) @ chain, q_a
 
     def servo_for(

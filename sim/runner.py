@@ -44,7 +44,7 @@ import numpy as np
 from control.errors import ControlError, InputError, LunarsweepError
 from control.params import MissionParams
 from control.phases import Phase, PhaseConfig
-from control.stiffness import task_stiffness
+from control.stiffness import NormalStiffness
 from control.stroke import Stroke
 from control.stroke_controller import StrokeController
 from control.tangential import TangentialGains
@@ -151,6 +151,7 @@ class MissionRunner:
         self.progress = progress or (lambda msg: None)
         self.max_strokes = max_strokes
         self.dt = 1.0 / self.mission.admittance_rate
+        self._jac_every = max(1, int(0.1 / self.dt))  # ticks between refreshes of the joint map (10 Hz)
         self.strokes = {s["id"]: s for s in plan.get("strokes", [])}
         start = scenario.site.start
         self.plant = Plant(
@@ -666,19 +667,22 @@ class MissionRunner:
 
     def _jac(self, ctx, force: float) -> tuple[np.ndarray, float]:
         """Jacobian, k_eq and the shear coupling at the estimated deflected boom (refreshed at 10 Hz)."""
-        if ctx.jac is None or self.tick >= ctx.jac_tick + max(1, int(0.1 / self.dt)):
-            from control.shear import shear_coupling  # (local: outside the runner's import block)
+        if ctx.jac is None or self.tick >= ctx.jac_tick + self._jac_every:
+            if ctx.stiffness is None:  # the stroke's normal and frame, the nominal stiffnesses: checked once
+                from control.shear import ShearCoupling  # (local: outside the runner's import block)
 
+                rb = self.robot
+                ky, kp, kpad = rb.yaw_stiffness, rb.pitch_stiffness, rb.pad_stiffness
+                ctx.stiffness = NormalStiffness(ky, kp, ctx.frame.n, kpad)
+                ctx.shear_map = ShearCoupling(ky, kp, ctx.frame.R_WT, kpad, getattr(ctx, "shear_gain", 1.0))
             base_yaw = float(self.readings.base[2])
             ctx.jac, q_act = self.sag.effective_jacobian(
                 base_yaw, self.readings.q, max(force, 0.0) * ctx.frame.n
             )
             J_c = boom_jacobian(base_yaw, q_act)[:, :2]
-            rb = self.robot
-            ky, kp, kpad = rb.yaw_stiffness, rb.pitch_stiffness, rb.pad_stiffness
-            ctx.k_eq = task_stiffness(J_c, ky, kp, ctx.frame.n, kpad)
+            ctx.k_eq = ctx.stiffness(J_c)  # = task_stiffness(J_c, k_yaw, k_pitch, n, k_pad)
             # friction-to-normal coupling of the nominal compliances, where its loop gain is low
-            ctx.coupling = shear_coupling(J_c, ky, kp, ctx.frame.R_WT, kpad, getattr(ctx, "shear_gain", 1.0))
+            ctx.coupling = ctx.shear_map(J_c)  # = shear_coupling(J_c, k_yaw, k_pitch, R_WT, k_pad, gain)
             ctx.jac_inv = inverse_jacobian(ctx.jac)
             ctx.jac_tick = self.tick
         return ctx.jac, ctx.k_eq
@@ -859,6 +863,8 @@ class _StrokeCtx:
         self.jac_inv = None
         self.k_eq = 1.0
         self.jac_tick = -(10**9)
+        self.stiffness = None  # control.stiffness.NormalStiffness of the stroke (MissionRunner._jac)
+        self.shear_map = None  # control.shear.ShearCoupling of the stroke
         self.guard_tick = -(10**9)
 
 

@@ -116,3 +116,31 @@ def test_task_compliance_matrix():
         dq = (J.T @ frame.t) * force / np.array([k_yaw, k_pitch])
         dx = _tip(psi + dq[0], th + dq[1], e) - _tip(psi, th, e)
         assert frame.n @ dx / force == pytest.approx(C[2, 0], rel=1e-3, abs=1e-9)
+
+
+def test_normal_stiffness_equals_task_stiffness_bit_for_bit():
+    """NormalStiffness (checked once per stroke) and ShearCoupling give task_stiffness' and shear_coupling's
+    results exactly, and refuse the same bad arguments."""
+    from control.shear import ShearCoupling, shear_coupling
+    from control.stiffness import NormalStiffness
+
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        n = rng.normal(size=3) * rng.uniform(0.5, 2.0)  # not unit: normalised the same way
+        t = np.cross(n, rng.normal(size=3))
+        frame = TaskFrame(n / np.linalg.norm(n), t / np.linalg.norm(t))
+        k_yaw, k_pitch, k_pad = rng.uniform(20.0, 2000.0, 3)
+        J = rrp_tip_jacobian(rng.uniform(-3, 3), rng.uniform(-0.5, 1.4), rng.uniform(0.3, 10.0))
+        k = task_stiffness(J, k_yaw, k_pitch, n, k_pad)
+        k2 = NormalStiffness(k_yaw, k_pitch, n, k_pad)(J)
+        assert k2 == k and type(k2) is type(k)
+        gain = rng.uniform(0.1, 3.0)
+        assert ShearCoupling(k_yaw, k_pitch, frame.R_WT, k_pad, gain)(J) == shear_coupling(
+            J, k_yaw, k_pitch, frame.R_WT, k_pad, gain
+        )
+    with pytest.raises(ControlError):
+        NormalStiffness(200.0, 200.0, np.zeros(3), 800.0)
+    with pytest.raises(ControlError):
+        NormalStiffness(200.0, -1.0, np.ones(3), 800.0)
+    with pytest.raises(ControlError):
+        NormalStiffness(200.0, 200.0, np.ones(3), 800.0)(np.full((3, 2), np.nan))
