@@ -56,6 +56,10 @@ class Phase(IntEnum):
     ABORTED = 7
 
 
+#: the members as module constants for the per-tick code (``Phase.X`` costs ~0.2 µs per look-up in
+#: Python 3.11, a descriptor call; these are the same objects)
+APPROACH, SETTLE, SWEEP, LIFTOFF, DONE, RETRACT, HOLD, ABORTED = Phase
+
 #: ``PHASE_NAMES[code]`` is the phase's name.
 PHASE_NAMES: tuple[str, ...] = tuple(p.name for p in sorted(Phase))
 
@@ -256,35 +260,35 @@ class ContactPhaseMachine:
         p = self.phase
         if p in TERMINAL:
             return p
-        if fresh and f > self.force_limit and p != Phase.RETRACT:
-            self.go(t, Phase.RETRACT, f"force {f:.2f} N above the limit {self.force_limit:.2f} N")
+        if fresh and f > self.force_limit and p != RETRACT:
+            self.go(t, RETRACT, f"force {f:.2f} N above the limit {self.force_limit:.2f} N")
             return self.phase
         age = mon.age(t, self.t0)
         if p in _NEEDS_FORCE and age > cfg.stale_after:
-            self.go(t, Phase.HOLD, f"force reading stale for {age * 1e3:.0f} ms")
+            self.go(t, HOLD, f"force reading stale for {age * 1e3:.0f} ms")
             return self.phase
-        if p == Phase.HOLD:
+        if p == HOLD:
             if age > cfg.stale_timeout:
                 self.go(
-                    t, Phase.RETRACT, f"force reading stale for {age:.2f} s (> {cfg.stale_timeout:.2f} s)"
+                    t, RETRACT, f"force reading stale for {age:.2f} s (> {cfg.stale_timeout:.2f} s)"
                 )
             elif mon.fresh_run >= cfg.resume_samples:
-                back = self.resume_phase or Phase.APPROACH
+                back = self.resume_phase or APPROACH
                 self.go(t, back, f"force readings back after {t - self.entered:.3f} s")
             return self.phase
-        if p in (Phase.SETTLE, Phase.SWEEP) and fresh:
+        if p in (SETTLE, SWEEP) and fresh:
             self._loss_run = self._loss_run + 1 if f < cfg.loss_fraction * f_d else 0
             if self._loss_run >= cfg.loss_samples:
-                self.go(t, Phase.APPROACH, f"contact lost: force {f:.2f} N for {cfg.loss_samples} readings")
+                self.go(t, APPROACH, f"contact lost: force {f:.2f} N for {cfg.loss_samples} readings")
                 return self.phase
-        if p == Phase.APPROACH:
+        if p == APPROACH:
             if fresh:
                 self._run = self._run + 1 if f >= cfg.contact_fraction * f_d else 0
             if self._run >= cfg.contact_samples:
-                self.go(t, Phase.SETTLE, f"contact: force {f:.2f} N")
+                self.go(t, SETTLE, f"contact: force {f:.2f} N")
             elif travel > cfg.max_approach_travel:
-                self.go(t, Phase.RETRACT, f"no contact after {travel:.3f} m of approach")
-        elif p == Phase.SETTLE:
+                self.go(t, RETRACT, f"no contact after {travel:.3f} m of approach")
+        elif p == SETTLE:
             if fresh:
                 if abs(f - f_d) <= cfg.settle_tolerance:
                     self._settled_since = t if self._settled_since is None else self._settled_since
@@ -293,15 +297,15 @@ class ContactPhaseMachine:
             if self._settled_since is not None and t - self._settled_since >= cfg.settle_dwell:
                 self.go(
                     t,
-                    Phase.SWEEP,
+                    SWEEP,
                     f"settled: |F - F_d| <= {cfg.settle_tolerance:.2f} N for {cfg.settle_dwell:.2f} s",
                 )
             elif t - self.entered > cfg.settle_timeout:
-                self.go(t, Phase.RETRACT, f"force did not settle within {cfg.settle_timeout:.1f} s")
-        elif p == Phase.SWEEP:
+                self.go(t, RETRACT, f"force did not settle within {cfg.settle_timeout:.1f} s")
+        elif p == SWEEP:
             if sweep_done:
-                self.go(t, Phase.LIFTOFF, sweep_done)
-        elif p in (Phase.LIFTOFF, Phase.RETRACT):
+                self.go(t, LIFTOFF, sweep_done)
+        elif p in (LIFTOFF, RETRACT):
             # moving away: released once the force stays below the release level (stale counts)
             released = (not fresh) or f < cfg.release_fraction * f_d
             self._run = self._run + 1 if released else 0
@@ -309,10 +313,10 @@ class ContactPhaseMachine:
                 self._released_travel = -travel
             elif self._run == 0:
                 self._released_travel = None
-            away = cfg.liftoff_distance if p == Phase.LIFTOFF else cfg.retract_distance
-            done = Phase.DONE if p == Phase.LIFTOFF else Phase.ABORTED
+            away = cfg.liftoff_distance if p == LIFTOFF else cfg.retract_distance
+            done = DONE if p == LIFTOFF else ABORTED
             if self._released_travel is not None and -travel - self._released_travel >= away:
                 self.go(t, done, f"released, then {-travel - self._released_travel:.3f} m off the face")
             elif -travel > cfg.max_retract_travel:
-                self.go(t, Phase.ABORTED, f"force still {f:.2f} N after {-travel:.3f} m moving away")
+                self.go(t, ABORTED, f"force still {f:.2f} N after {-travel:.3f} m moving away")
         return self.phase

@@ -45,7 +45,17 @@ from control.admittance import NormalAdmittance
 from control.command import TaskCommand
 from control.errors import ControlError
 from control.params import MissionParams
-from control.phases import ContactPhaseMachine, Phase, PhaseConfig
+from control.phases import (  # (the members as constants: see control.phases)
+    APPROACH,
+    HOLD,
+    LIFTOFF,
+    RETRACT,
+    SETTLE,
+    SWEEP,
+    ContactPhaseMachine,
+    Phase,
+    PhaseConfig,
+)
 from control.shear import ShearCompensation, ShearGains
 from control.stroke import Stroke
 from control.tangential import TangentialGains, TangentialLoop
@@ -146,7 +156,7 @@ class StrokeController:
                 f"achieved task velocity must be finite [v_n] or [v_n, v_t, v_l], got {v_task!r}"
             )
         self._achieved_n = float(v[0])
-        if self.machine.phase in (Phase.SETTLE, Phase.SWEEP):
+        if self.machine.phase in (SETTLE, SWEEP):
             # the admittance state is the command without the shear feedforward
             self.admittance.take_achieved(self._achieved_n - self._v_ff)
 
@@ -194,23 +204,23 @@ class StrokeController:
             s, lateral, _height = self.stroke.coordinates(tip)
             self.tangential.observe(float(s), float(lateral), float(tip_time))
 
-        sweep_done = self.tangential.done(t) if self.machine.phase == Phase.SWEEP else None
+        sweep_done = self.tangential.done(t) if self.machine.phase == SWEEP else None
         before = self.machine.phase
         n_events = len(self.machine.events)
         phase = self.machine.update(t, force, force_time, self._travel, sweep_done)
         if len(self.machine.events) != n_events:
             self._on_leave(t, before)
             self._on_enter(t, phase)
-            if phase == Phase.SETTLE and before == Phase.APPROACH:
+            if phase == SETTLE and before == APPROACH:
                 self.admittance.reset(self._contact_speed(k_eq))
 
         cfg, mon = self.config, self.machine.monitor
         v_n = v_t = v_l = 0.0
         self._v_ff = 0.0
-        if phase == Phase.APPROACH:
+        if phase == APPROACH:
             v_n = cfg.approach_speed
             v_t, v_l = self.tangential.approach_command(t)
-        elif phase in (Phase.SETTLE, Phase.SWEEP):
+        elif phase in (SETTLE, SWEEP):
             if mon.fresh:
                 if not (k_eq is not None and math.isfinite(k_eq) and k_eq > 0):
                     raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
@@ -219,17 +229,17 @@ class StrokeController:
                 v_n += self._v_ff
             else:  # a single missing sample (shorter than stale_after): keep the last velocity
                 v_n = self.admittance.velocity
-            if phase == Phase.SWEEP:
+            if phase == SWEEP:
                 v_t, v_l = self.tangential.update(t)
-        elif phase == Phase.HOLD and self.tangential.running:
+        elif phase == HOLD and self.tangential.running:
             # gliding through a short dropout (see hold_glide): tangential motion only
             if t - self.machine.entered <= self.hold_glide:
                 v_t, v_l = self.tangential.update(t)
             else:
                 self._close_sweep(t)
-        elif phase == Phase.LIFTOFF:
+        elif phase == LIFTOFF:
             v_n = -cfg.liftoff_speed
-        elif phase == Phase.RETRACT:
+        elif phase == RETRACT:
             v_n = -cfg.retract_speed
         self._v_n_cmd = v_n
         return TaskCommand.of(v_n, v_t, v_l, int(phase))

@@ -345,7 +345,7 @@ class Plant:
         self._base_xmat = d.xmat[self._base_body]
         self._wrist_xmat = d.site_xmat[self._wrist_site]
         self._sensordata = d.sensordata
-        # the pad's spatial velocity (about its root's subtree CoM) and that CoM: _contact_wrench's pad velocity
+        # the pad's spatial velocity (about its root's subtree CoM) and that CoM (pad_velocity_xyz)
         self._pad_cvel = d.cvel[pad]
         self._root_com = d.subtree_com[int(m.body_rootid[pad])]
         self._mj_step = mujoco.mj_step

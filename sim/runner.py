@@ -86,7 +86,7 @@ FORCE_STALE = 0.5
 LOSS_TIME = 0.3
 #: log decimation: one log row every this many control ticks
 LOG_EVERY = 5
-_new = tuple.__new__  # _new(SensedState, values) = SensedState(*values), without namedtuple's Python-level __new__
+_new = tuple.__new__  # _new(SensedState, values) = SensedState(*values), without namedtuple's __new__
 #: gain of the in-plane position hold during approach and settle [1/s]
 HOLD_GAIN = 1.0
 #: extra approach distance beyond the standoff before giving up [m]
