@@ -267,7 +267,7 @@ class MissionRunner:
             L["phase"].append(PH[phase])
             L["stroke"].append(self.stroke_index)
             L["q"].append(r.q)
-            L["qdot_cmd"].append(np.concatenate([[v, w], np.asarray(qdot, dtype=float)]))
+            L["qdot_cmd"].append(np.array([v, w, *qdot], dtype=float))  # [v, ω, boom rates]
             L["tip"].append(np.full(3, math.nan) if r.tip is None else r.tip)
             L["base"].append(p.base_pose())
             L["wheel_loads"].append(wl)

@@ -350,7 +350,7 @@ class WholeBodyController:
             if xs is None or not self._feasible(xs):
                 xs = x1
             dc = self._cop_change(xs, lin)
-        achieved = np.dot(a_top, xs)
+        achieved = a_top.dot(xs)  # (= np.dot(a_top, xs), without the __array_function__ dispatch)
         if len(b_top) == 3:  # |achieved - b_top| in floats: the same sum of squares as np.dot's (3 terms)
             r0, r1, r2 = achieved.tolist()
             b0, b1, b2 = b_top.tolist()

@@ -120,10 +120,10 @@ class TipVelocityTask(Task):
         v[0], v[1], v[2] = v0, v1, v2
 
     def compute(self, ctx: TickContext) -> tuple[np.ndarray, np.ndarray]:
-        return _dot(self.frame, ctx.state.tip_jacobian), self.velocity  # np.dot: less overhead than @
+        # ndarray.dot: np.dot's implementation without its __array_function__ dispatch (and less than @)
+        return self.frame.dot(ctx.state.tip_jacobian), self.velocity
 
 
-_dot = np.dot
 _BASE_ROWS = np.array([[1.0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0]])
 _BOOM_ROWS = np.array([[0, 0, 1.0, 0, 0], [0, 0, 0, 1.0, 0], [0, 0, 0, 0, 1.0]])
 _BASE_ROWS.flags.writeable = _BOOM_ROWS.flags.writeable = False  # shared constants
