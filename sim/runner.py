@@ -46,7 +46,7 @@ from control.compliance import ComplianceEstimator
 from control.errors import ControlError, InputError, LunarsweepError
 from control.params import MissionParams
 from control.phases import Phase, PhaseConfig
-from control.stiffness import task_stiffness
+from control.stiffness import NormalStiffness
 from control.stroke import Stroke
 from control.stroke_controller import StrokeController
 from control.tangential import TangentialGains
@@ -88,6 +88,7 @@ FORCE_STALE = 0.5
 LOSS_TIME = 0.3
 #: log decimation: one log row every this many control ticks
 LOG_EVERY = 5
+_new = tuple.__new__  # _new(SensedState, values) = SensedState(*values), without namedtuple's __new__
 #: gain of the in-plane position hold during approach and settle [1/s]
 HOLD_GAIN = 1.0
 #: extra approach distance beyond the standoff before giving up [m]
@@ -154,6 +155,7 @@ class MissionRunner:
         self.progress = progress or (lambda msg: None)
         self.max_strokes = max_strokes
         self.dt = 1.0 / self.mission.admittance_rate
+        self._jac_every = max(1, int(0.1 / self.dt))  # ticks between refreshes of the joint map (10 Hz)
         self.strokes = {s["id"]: s for s in plan.get("strokes", [])}
         start = scenario.site.start
         self.plant = Plant(
@@ -180,8 +182,10 @@ class MissionRunner:
         self.events: list[dict] = []
         self.raster = CoverageRaster(scenario.panels, self.robot.pad_width)
         self.panel_index = {p.id: k for k, p in enumerate(scenario.panels)}
-        self._last_mark: tuple[int, np.ndarray] | None = None
+        self._last_mark: tuple[int, tuple[float, float]] | None = None
         self._tangent_uv = np.array([0.0, 1.0])
+        # (centre, u, v) of each panel as floats, for the per-tick coverage mark
+        self._panel_axes = [(p.center.tolist(), p.u.tolist(), p.v.tolist()) for p in scenario.panels]
         #: servo offset [yaw, pitch, ext] the in-air alignment found at this stance (sag model and
         #: odometry errors), applied to the next stroke's aim; reset at every stance
         self._aim_bias = np.zeros(3)
@@ -261,7 +265,9 @@ class MissionRunner:
         tilt = p.base_tilt() if p.base_up_z() < p.tilt_check_z else 0.0
         if tick % LOG_EVERY == 0:
             wl = p.wheel_loads()
-            self.min_wheel = min(self.min_wheel, float(wl.min()))
+            loads = wl.tolist()
+            lo = min(loads) if not math.isnan(sum(loads)) else math.nan  # = float(wl.min()), cheaper
+            self.min_wheel = min(self.min_wheel, lo)
             tilt = p.base_tilt()
             L = self.log
             L["t"].append(t)
@@ -271,7 +277,7 @@ class MissionRunner:
             L["phase"].append(PH[phase])
             L["stroke"].append(self.stroke_index)
             L["q"].append(r.q)
-            L["qdot_cmd"].append(np.concatenate([[v, w], np.asarray(qdot, dtype=float)]))
+            L["qdot_cmd"].append(np.array([v, w, *qdot], dtype=float))  # [v, ω, boom rates]
             L["tip"].append(np.full(3, math.nan) if r.tip is None else r.tip)
             L["base"].append(p.base_pose())
             L["wheel_loads"].append(wl)
@@ -285,17 +291,16 @@ class MissionRunner:
 
     def _mark_coverage(self, p: Plant) -> None:
         k = p.contact_panel
-        panel = self.scenario.panels[k]
-        d = p.data.xpos[p.body["pad"]] - panel.center
-        s = np.array([float(d @ panel.u), float(d @ panel.v)])
-        if (
-            self._last_mark is not None
-            and self._last_mark[0] == k
-            and np.hypot(*(s - self._last_mark[1])) < 0.005
-        ):
+        (cx, cy, cz), (ux, uy, uz), (vx, vy, vz) = self._panel_axes[k]
+        px, py, pz = p.pad_xyz()
+        dx, dy, dz = px - cx, py - cy, pz - cz
+        # the face coordinates (d @ u, d @ v) in floats: numpy's 3-term dot sums in this order
+        su, sv = dx * ux + dy * uy + dz * uz, dx * vx + dy * vy + dz * vz
+        last = self._last_mark
+        if last is not None and last[0] == k and np.hypot(su - last[1][0], sv - last[1][1]) < 0.005:
             return
-        self._last_mark = (k, s)
-        self.raster.mark(k, float(s[0]), float(s[1]), self._tangent_uv)
+        self._last_mark = (k, (su, sv))
+        self.raster.mark(k, su, sv, self._tangent_uv)
 
     def _event(self, name: str, detail: str = "") -> None:
         ev = {
@@ -362,7 +367,8 @@ class MissionRunner:
                     for _ in range(int(0.5 / self.dt)):
                         self._step(phase, 0.0, 0.0, np.zeros(3))
                     return False
-                self._step(phase, float(res.qdot[0]), float(res.qdot[1]), res.qdot[2:5])
+                q0, q1, q2, q3, q4 = res.qdot.tolist()
+                self._step(phase, q0, q1, (q2, q3, q4))
             else:
                 self._step(phase, 0.0, 0.0, rate)
         # servo error correction: close the remaining gap on the encoders
@@ -652,11 +658,11 @@ class MissionRunner:
                     ctx.task.set_velocity(v_task)
                     res = self._wbc_step(ctx.task, f_world)
                     ctx.wbc_res, ctx.wbc_tick, ctx.wbc_phase = res, self.tick, ctrl.phase
-                    ctx.wbc_v = v_task.copy()
+                    ctx.wbc_v = v_task  # (cmd.vector is a new array every tick, never written to)
                     if not res.ok:
                         self.wbc_failures += 1
                         ctrl.abort(self.t, f"whole-body controller: {res.reason}")
-                    qd = res.qdot.copy()
+                    qd = res.qdot  # (only read: its values go to the plant as floats)
                     ach = res.achieved_task_velocity
                     clipped = res.top_residual > 1e-6
                 else:
@@ -674,11 +680,12 @@ class MissionRunner:
                     ach = res.achieved_task_velocity + dv
                 if clipped:
                     ctrl.take_achieved(ach)
+                q0, q1, q2, q3, q4 = qd.tolist()
                 self._step(
                     name,
-                    float(qd[0]),
-                    float(qd[1]),
-                    qd[2:5],
+                    q0,
+                    q1,
+                    (q2, q3, q4),
                     fd=fd if name in ("settle", "sweep", "hold") else math.nan,
                     vn=float(ach[0]),
                 )
@@ -700,7 +707,7 @@ class MissionRunner:
         fx, fy, fz = np.asarray(force_world).tolist()
         x, y, th = r.base.tolist()
         qy, qp, qe = r.q.tolist()
-        sensed = SensedState((x, y, th), (qy, qp, qe), (fx, fy, fz))
+        sensed = _new(SensedState, ((x, y, th), (qy, qp, qe), (fx, fy, fz)))  # = SensedState(...), cheaper
         return self.wbc.step(sensed, task, self._secondary)
 
     def _stability_guard(self, ctx, force: float) -> str | None:
@@ -718,19 +725,25 @@ class MissionRunner:
 
     def _jac(self, ctx, force: float) -> tuple[np.ndarray, float]:
         """Jacobian, k_eq and the shear coupling at the estimated deflected boom (refreshed at 10 Hz)."""
-        if ctx.jac is None or self.tick >= ctx.jac_tick + max(1, int(0.1 / self.dt)):
-            from control.shear import shear_coupling  # (local: outside the runner's import block)
+        if ctx.jac is None or self.tick >= ctx.jac_tick + self._jac_every:
+            # the stroke's normal and frame and the stiffnesses the controller believes in (nominal or
+            # identified: the identification runs in the in-air looks, before this stroke's contact):
+            # checked once per stroke
+            if ctx.stiffness is None:
+                from control.shear import ShearCoupling  # (local: outside the runner's import block)
 
+                rb = self.ctrl_robot
+                ky, kp, kpad = rb.yaw_stiffness, rb.pitch_stiffness, rb.pad_stiffness
+                ctx.stiffness = NormalStiffness(ky, kp, ctx.frame.n, kpad)
+                ctx.shear_map = ShearCoupling(ky, kp, ctx.frame.R_WT, kpad, getattr(ctx, "shear_gain", 1.0))
             base_yaw = float(self.readings.base[2])
             ctx.jac, q_act = self.sag.effective_jacobian(
                 base_yaw, self.readings.q, max(force, 0.0) * ctx.frame.n
             )
             J_c = boom_jacobian(base_yaw, q_act)[:, :2]
-            rb = self.ctrl_robot
-            ky, kp, kpad = rb.yaw_stiffness, rb.pitch_stiffness, rb.pad_stiffness
-            ctx.k_eq = task_stiffness(J_c, ky, kp, ctx.frame.n, kpad)
-            # friction-to-normal coupling of the nominal compliances, where its loop gain is low
-            ctx.coupling = shear_coupling(J_c, ky, kp, ctx.frame.R_WT, kpad, getattr(ctx, "shear_gain", 1.0))
+            ctx.k_eq = ctx.stiffness(J_c)  # = task_stiffness(J_c, k_yaw, k_pitch, n, k_pad)
+            # friction-to-normal coupling of the believed compliances, where its loop gain is low
+            ctx.coupling = ctx.shear_map(J_c)  # = shear_coupling(J_c, k_yaw, k_pitch, R_WT, k_pad, gain)
             ctx.jac_inv = inverse_jacobian(ctx.jac)
             ctx.jac_tick = self.tick
         return ctx.jac, ctx.k_eq
@@ -911,6 +924,8 @@ class _StrokeCtx:
         self.jac_inv = None
         self.k_eq = 1.0
         self.jac_tick = -(10**9)
+        self.stiffness = None  # control.stiffness.NormalStiffness of the stroke (MissionRunner._jac)
+        self.shear_map = None  # control.shear.ShearCoupling of the stroke
         self.guard_tick = -(10**9)
 
 

@@ -59,6 +59,9 @@ from wbc.solvers import DEFAULT_SOLVER, DaqpProblem, get_backend
 from wbc.tasks import BaseHoldTask, BoomPostureTask, Task, TickContext, TipVelocityTask
 
 _concatenate = np.concatenate
+#: ``_new(NT, values)`` is ``NT(*values)`` for a named tuple ``NT``, without namedtuple's Python-level
+#: ``__new__`` (a third of the cost; several per tick)
+_new = tuple.__new__
 #: constraint tolerance of an accepted solution
 FEASIBILITY_TOL = 1e-9
 #: the top task counts as met below this residual [m/s or rad/s]
@@ -301,7 +304,7 @@ class WholeBodyController:
         q_act = (qy + dy, qp + dp, qe)
         state, pad, com, jt, jc = self._kinematics(x, y, th, q_act[0], q_act[1], qe)
         self.last_state = state
-        ctx = TickContext(state, q_servo, pose, robot, dt)
+        ctx = _new(TickContext, (state, q_servo, pose, robot, dt))  # = TickContext(...) (see _new)
         # 2. tasks
         a_top, b_top = top.compute(ctx)
         normal = getattr(top, "normal", None)
@@ -362,9 +365,15 @@ class WholeBodyController:
             if xs is None or not self._feasible(xs):
                 xs = x1
             dc = self._cop_change(xs, lin)
-        achieved = np.dot(a_top, xs)
-        r = achieved - b_top
-        resid = math.sqrt(np.dot(r, r))
+        achieved = a_top.dot(xs)  # (= np.dot(a_top, xs), without the __array_function__ dispatch)
+        if len(b_top) == 3:  # |achieved - b_top| in floats: the same sum of squares as np.dot's (3 terms)
+            r0, r1, r2 = achieved.tolist()
+            b0, b1, b2 = b_top.tolist()
+            r0, r1, r2 = r0 - b0, r1 - b1, r2 - b2
+            resid = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        else:
+            r = achieved - b_top
+            resid = math.sqrt(np.dot(r, r))
         c0 = lin.cop
         cx1, cy1 = c0[0] + dc[0], c0[1] + dc[1]
         hx, hy = stab.hx, stab.hy
@@ -379,7 +388,7 @@ class WholeBodyController:
                 )
             if resid > RESIDUAL_TOL:
                 reason += f"{top.name} clipped by: {', '.join(active) or 'conditioning (singular task)'}"
-        return WbcResult(xs, achieved, True, reason, pred, margin_now, resid, self._delta, active)
+        return _new(WbcResult, (xs, achieved, True, reason, pred, margin_now, resid, self._delta, active))
 
     # ------------------------------------------------------------ helpers
     def _secondary_objective(
