@@ -7,7 +7,9 @@ drive leg (pure pursuit, boom stowed). Each is run ``--repeats`` times, the four
 every round so that they share the machine's background load alike; the figures are the medians,
 and the peers are also given as ratios to the main figure. The CPU share (this process's CPU time
 over its wall time in the full-stack runs) tells how much the machine's load took: at 100 % the
-wall figures are what the code costs.
+wall figures are what the code costs. A machine yardstick (a fixed pure-Python workload, timed in every
+round) is printed too: the same code's factor differs about 2x between the machines of this workplace
+(22.7x on 2026-12-12, 11.2x on 2026-12-17), and the yardstick tells which kind of minute it was.
 
 Last line: ``sim_speed realtime_factor=X`` with X the median factor during sweeps with the full
 stack (the design's configuration).
@@ -18,6 +20,7 @@ stack (the design's configuration).
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import time
@@ -92,18 +95,40 @@ def drive_factor() -> float:
     return (runner.t - s0) / (time.perf_counter() - t0)
 
 
+def machine_reference() -> float:
+    """Wall time [ms] of a fixed workload shaped like the control tick's Python (float arithmetic,
+    tuple unpacking, a call, a 3-vector numpy product per iteration): not a figure of this project, a
+    yardstick of the machine, so that factors read on different machines (or minutes) can be compared.
+    """
+    a = np.array([0.3, -0.2, 0.9])
+    m = np.eye(3)
+
+    def f(x: float, y: float) -> tuple[float, float]:
+        return x * 0.999 + y * 1e-3, y * 0.998 - x * 1e-3
+
+    t0 = time.perf_counter()
+    x, y = 1.0, 0.0
+    for _ in range(20_000):
+        for _ in range(10):
+            x, y = f(x, y)
+            x, y = math.sqrt(x * x + y * y) or 1.0, y
+        a = m @ a
+    return 1e3 * (time.perf_counter() - t0)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3, help="rounds of the four runs, e.g. 5 (median taken)")
     args = ap.parse_args(argv)
     n = max(1, args.repeats)
-    full, every5, plant, drive = [], [], [], []
+    full, every5, plant, drive, ref = [], [], [], [], []
     for k in range(n):
         print(f"round {k + 1}/{n}", file=sys.stderr, flush=True)
         full.append(sweep_factor(1))
         every5.append(sweep_factor(5))
         plant.append(plant_factor())
         drive.append(drive_factor())
+        ref.append(machine_reference())
     med = statistics.median
     contact, whole, cpu = (med(r[i] for r in full) for i in range(3))
     contact5, whole5 = (med(r[i] for r in every5) for i in range(2))
@@ -120,6 +145,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"plant alone (2 ms steps, a command each): {plant_x:.1f}x ({plant_x / contact:.1f} x full)")
     print(f"drive leg (pure pursuit, boom stowed): {drive_x:.1f}x real time ({drive_x / contact:.2f} x full)")
     print(f"full-stack control tick at 500 Hz: {2e3 / contact:.0f} us wall (median of {n})")
+    print(f"machine yardstick (fixed Python workload, not the project's code): {med(ref):.0f} ms")
     print(f"sim_speed realtime_factor={contact:.1f}")
 
 
