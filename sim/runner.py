@@ -875,6 +875,14 @@ class MissionRunner:
             "controller": self.controller,
             "wbc_every": self.wbc_every,
             "wbc_failures": self.wbc_failures,
+            # the boom compliance scale identified from the sag (control.compliance): the latest
+            # estimate, its standard deviation, the looks it rests on, and the scale in use
+            "boom_compliance": {
+                "estimate": self.compliance.scale,
+                "sigma": self.compliance.sigma,
+                "looks": self.compliance.looks,
+                "applied": self._applied_scale,
+            },
         }
         return out
 

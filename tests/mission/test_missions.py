@@ -206,8 +206,13 @@ def test_a_wrong_boom_stiffness_is_identified_from_the_sag(name, case):
     so an estimate may stay below the bar to be used, but one that is used must be right."""
     pert = ROBUST[case]
     truth = 1.0 / pert.pitch_stiffness_scale
-    _, _, m, _ = _run(name, pert)
+    _, plan, m, _ = _run(name, pert)
     used = _identified(m)
     if name != "keepout_drive":
         assert used, "no identify event"
     assert all(s == pytest.approx(truth, rel=0.10) for s in used), used
+    bc = m["boom_compliance"]
+    assert bc["looks"] >= len(plan["strokes"])  # at least one look per stroke
+    assert bc["applied"] == pytest.approx(used[-1] if used else 1.0, abs=0.005)
+    if name != "keepout_drive":
+        assert bc["estimate"] == pytest.approx(truth, rel=0.05) and bc["sigma"] < 0.05
