@@ -14,7 +14,9 @@ sag (3,) [m], ``u_i(s) = p_i(s) / s`` the model's sag per unit scale at the curr
 the model's sag with the stiffnesses divided by ``s``), with a prior ``s ~ N(1, prior_sigma²)``:
 
 .. math::  s = \frac{\sum_i w_i\, m_i \cdot u_i + w_0}{\sum_i w_i\, |u_i|^2 + w_0},
-           \quad w_i = \frac{1}{\sigma_v^2 / N_i + \sigma_0^2}, \quad w_0 = \frac{1}{\sigma_s^2}
+           \quad w_i = \frac{1}{\sigma_i^2 / N_i + \sigma_0^2}, \quad w_0 = \frac{1}{\sigma_s^2}
+
+(``σ_i`` the larger of the vision noise assumed and the look's own frame scatter)
 
 iterated a few times because the sag is not quite linear in the compliance (the deflected boom's own
 weight moves). The gravity sag loads the pitch spring only (the yaw axis is vertical), so what is
@@ -97,7 +99,9 @@ class ComplianceEstimator:
         """Standard deviation of the current estimate [1]."""
         return 1.0 / math.sqrt(self._den)
 
-    def add(self, measured_sag: np.ndarray, predict: SagPrediction, frames: int) -> float:
+    def add(
+        self, measured_sag: np.ndarray, predict: SagPrediction, frames: int, scatter: float | None = None
+    ) -> float:
         """Add one look and return the updated scale.
 
         Args:
@@ -106,6 +110,9 @@ class ComplianceEstimator:
             predict: the model's sag (3,) [m] at the look's joints for a compliance scale; a
                 non-finite result (no equilibrium) makes the look count for nothing.
             frames: number of vision frames averaged (>= 1).
+            scatter: the frames' own standard deviation per axis [m], if known: the look's noise is
+                taken as the larger of it and the vision noise assumed (a camera noisier than its
+                datasheet, or a swinging boom, must not make the estimate overconfident).
 
         Raises:
             ControlError: a non-finite measurement or fewer than one frame.
@@ -116,7 +123,10 @@ class ComplianceEstimator:
         if frames < 1:
             raise ControlError(f"a look needs at least one vision frame, got {frames}")
         g = self.gains
-        w = 1.0 / (self.vision_noise**2 / frames + g.model_sigma**2)
+        noise = self.vision_noise
+        if scatter is not None and math.isfinite(scatter) and scatter > noise:
+            noise = float(scatter)
+        w = 1.0 / (noise**2 / frames + g.model_sigma**2)
         s, mu, uu = self.scale, 0.0, 0.0
         for _ in range(g.iterations):
             u = np.asarray(predict(s), dtype=float).reshape(3) / s

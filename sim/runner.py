@@ -109,6 +109,9 @@ ALIGN_SWING_TOL = 0.03
 ALIGN_MAX_LOOKS = 5
 #: a compliance estimate is put to use when it moved by more than this fraction from the one in use
 COMPLIANCE_APPLY_STEP = 0.1
+#: ... and by more than this many of its standard deviations (3: at 2, a 2.4-sigma look on the 1.2 m
+#: boom with a camera 4x noisier than assumed was put to use, x0.40 for a true x1.0)
+COMPLIANCE_APPLY_SIGMAS = 3.0
 
 
 class SimulationError(LunarsweepError):
@@ -435,13 +438,14 @@ class MissionRunner:
             self.robot.joint_upper,
         )
 
-    def _look(self, window: float) -> tuple[np.ndarray, float, int] | str:
+    def _look(self, window: float) -> tuple[np.ndarray, float, int, float] | str:
         """Hold the boom still and average the vision estimates over ``window`` [s] of capture time.
 
         Returns:
-            ``(mean pad position (3,) [m], swing [m], frames)`` with the swing the largest deviation
-            from the mean; ``"collision"`` when the force sensor felt one meanwhile; ``"blind"`` when
-            fewer than two vision frames came.
+            ``(mean pad position (3,) [m], swing [m], frames, scatter [m])`` with the swing the largest
+            deviation from the mean and the scatter the frames' standard deviation per axis (RMS over
+            the axes; noise and swing); ``"collision"`` when the force sensor felt one meanwhile;
+            ``"blind"`` when fewer than two vision frames came.
         """
         bumped = self._bump_detector()
         frames: list[np.ndarray] = []
@@ -463,17 +467,20 @@ class MissionRunner:
             return "blind"
         pts = np.asarray(frames)
         mean = pts.mean(axis=0)
-        return mean, float(np.max(np.linalg.norm(pts - mean, axis=1))), len(frames)
+        scatter = math.sqrt(float(np.var(pts, axis=0, ddof=1).mean()))
+        return mean, float(np.max(np.linalg.norm(pts - mean, axis=1))), len(frames), scatter
 
-    def _identify(self, mean: np.ndarray, frames: int) -> None:
+    def _identify(self, mean: np.ndarray, frames: int, scatter: float) -> None:
         """Update the boom compliance estimate from one look (:mod:`control.compliance`).
 
         The measured sag is the look's mean pad position minus the rigid forward kinematics of the
-        encoders (held still during the look); the model's is the sag model's deflection at the same
-        joints with the stiffnesses divided by the trial scale. A new estimate is put to use (sag
-        model, ``k_eq`` and shear coupling, stability guard, whole-body QP) when it differs from the
-        one in use by more than :data:`COMPLIANCE_APPLY_STEP` and by more than twice its own standard
-        deviation; the aim offset of the stance is shifted so that the servo command at the current
+        encoders (held still during the look), weighted by the frames' own scatter where that is above
+        the vision noise the controller assumes (a noisier camera or a swinging boom says less); the
+        model's is the sag model's deflection at the same joints with the stiffnesses divided by the
+        trial scale. A new estimate is put to use (sag model, ``k_eq`` and shear coupling, stability
+        guard, whole-body QP) when it differs from the one in use by more than
+        :data:`COMPLIANCE_APPLY_STEP` and by more than :data:`COMPLIANCE_APPLY_SIGMAS` of its own
+        standard deviations; the aim offset of the stance is shifted so that the servo command at the current
         aim point stays what it was (the offset had absorbed the old model's error there).
         """
         base, q = self.readings.base, np.array(self.readings.q, dtype=float)
@@ -487,10 +494,10 @@ class MissionRunner:
                 return np.full(3, math.nan)
             return forward(base, np.array([q[0] + d[0], q[1] + d[1], q[2]]), nominal) - p_rigid
 
-        s = self.compliance.add(np.asarray(mean, dtype=float) - p_rigid, predict, frames)
+        s = self.compliance.add(np.asarray(mean, dtype=float) - p_rigid, predict, frames, scatter)
         sigma = self.compliance.sigma
         step = abs(s - self._applied_scale)
-        if step <= COMPLIANCE_APPLY_STEP * self._applied_scale or step <= 2.0 * sigma:
+        if step <= COMPLIANCE_APPLY_STEP * self._applied_scale or step <= COMPLIANCE_APPLY_SIGMAS * sigma:
             return
         robot = self._scaled_robot(s)
         sag = SagModel(robot, g)
@@ -542,8 +549,8 @@ class MissionRunner:
             if seen == "blind":
                 self._event("align", "no vision frames: approaching on the sag model alone")
                 return True
-            mean, swing, frames = seen
-            self._identify(mean, frames)
+            mean, swing, frames, scatter = seen
+            self._identify(mean, frames, scatter)
             err = target - mean
             e_n = float(err @ n)
             e_p = float(np.linalg.norm(err - e_n * n))

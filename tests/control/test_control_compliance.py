@@ -92,3 +92,17 @@ def test_the_nonlinear_boom_statics_are_identified():
     assert np.linalg.norm(measured) > 0.2  # a large, nonlinear sag
     est = ComplianceEstimator(vision_noise=0.0, gains=ComplianceGains(model_sigma=1e-4, iterations=6))
     assert est.add(measured, sag, frames=10) == pytest.approx(2.0, rel=0.01)
+
+
+def test_a_look_noisier_than_assumed_counts_for_less():
+    """The frames' own scatter, when above the assumed vision noise, sets the look's weight."""
+    sag = np.array([0.0, 0.0, -0.02])
+    calm = ComplianceEstimator(vision_noise=0.005)
+    calm.add(0.5 * sag, _linear(sag), frames=10, scatter=0.004)  # below the assumed noise: ignored
+    noisy = ComplianceEstimator(vision_noise=0.005)
+    noisy.add(0.5 * sag, _linear(sag), frames=10, scatter=0.02)
+    plain = ComplianceEstimator(vision_noise=0.005)
+    plain.add(0.5 * sag, _linear(sag), frames=10)
+    assert calm.sigma == pytest.approx(plain.sigma) and calm.scale == pytest.approx(plain.scale)
+    assert noisy.sigma > 2.0 * plain.sigma
+    assert abs(noisy.scale - 1.0) < abs(plain.scale - 1.0)  # pulled less far from the prior
