@@ -77,8 +77,12 @@ class PhaseConfig:
         approach_speed: constant normal speed toward the face while approaching [m/s].
         contact_fraction: contact when the force reaches this fraction of ``F_d`` [1] ...
         contact_samples: ... for this many fresh readings in a row.
-        settle_tolerance: settled when ``|F − F_d| <=`` this [N] ...
+        settle_tolerance: settled when ``|F̄ − F_d| <=`` this [N] ...
         settle_dwell: ... continuously for this long [s].
+        settle_filter: time constant of the first-order low-pass ``F̄`` of the fresh readings the
+            settle check reads [s] (on raw readings a force noise of 0.09 N, 1.8x the datasheet's,
+            made ``|F − F_d| <= 0.2 N`` for 250 readings in a row all but impossible: a Monte Carlo
+            run retracted from both strokes after 20 s each, settled).
         settle_timeout: RETRACT when not settled this long after contact [s].
         loss_fraction: contact lost below this fraction of ``F_d`` [1] ...
         loss_samples: ... for this many fresh readings in a row.
@@ -103,6 +107,7 @@ class PhaseConfig:
     settle_tolerance: float = 0.2
     settle_dwell: float = 0.5
     settle_timeout: float = 20.0
+    settle_filter: float = 0.05
     loss_fraction: float = 0.25
     loss_samples: int = 10
     stale_after: float = 0.01
@@ -212,6 +217,8 @@ class ContactPhaseMachine:
         self._run = 0  # readings in a row meeting the current phase's count condition
         self._loss_run = 0
         self._settled_since: float | None = None
+        self._settle_f: float | None = None  # [N] low-passed force in SETTLE (PhaseConfig.settle_filter)
+        self._settle_t = 0.0  # [s] time of its last fresh reading
         self._released_travel: float | None = None  # [m] travel away from the face at release
 
     @property
@@ -228,6 +235,7 @@ class ContactPhaseMachine:
         self._run = 0
         self._loss_run = 0
         self._settled_since = None
+        self._settle_f = None
         self._released_travel = None
 
     def update(
@@ -290,7 +298,13 @@ class ContactPhaseMachine:
                 self.go(t, RETRACT, f"no contact after {travel:.3f} m of approach")
         elif p == SETTLE:
             if fresh:
-                if abs(f - f_d) <= cfg.settle_tolerance:
+                if self._settle_f is None:
+                    self._settle_f = f
+                else:
+                    a = 1.0 - math.exp(-(t - self._settle_t) / cfg.settle_filter)
+                    self._settle_f += a * (f - self._settle_f)
+                self._settle_t = t
+                if abs(self._settle_f - f_d) <= cfg.settle_tolerance:
                     self._settled_since = t if self._settled_since is None else self._settled_since
                 else:
                     self._settled_since = None
@@ -298,7 +312,8 @@ class ContactPhaseMachine:
                 self.go(
                     t,
                     SWEEP,
-                    f"settled: |F - F_d| <= {cfg.settle_tolerance:.2f} N for {cfg.settle_dwell:.2f} s",
+                    f"settled: |F - F_d| <= {cfg.settle_tolerance:.2f} N for {cfg.settle_dwell:.2f} s "
+                    f"(low-passed, {cfg.settle_filter:.2f} s)",
                 )
             elif t - self.entered > cfg.settle_timeout:
                 self.go(t, RETRACT, f"force did not settle within {cfg.settle_timeout:.1f} s")

@@ -91,7 +91,9 @@ def test_contact_loss_reapproaches_and_resumes_where_lost():
     first, second = ctrl.sweep_segments
     assert second["s_start"] == pytest.approx(s_lost, abs=0.01)
     assert second["s_start"] <= s_lost + 0.002  # never skips a stretch
-    assert first["s_end"] == second["s_start"]
+    # it resumes at the pause point, or at the latest tip estimate where that is ahead of it (the
+    # tangential loop's no_reverse: never start by pulling the pad back), still within the bound above
+    assert second["s_start"] >= first["s_end"]
     assert second["s_end"] == pytest.approx(0.3, abs=0.01)
     # the pad did not move along the stroke while re-approaching (the in-plane correction of the
     # approach only holds it on the resume point against the vision noise)
@@ -190,14 +192,45 @@ def test_machine_counts_consecutive_samples():
     m.update(0.008, 0.7, 0.008)
     assert m.phase == Phase.SETTLE
     t = 0.008
-    for f in [2.0] * 100 + [2.5] + [2.0] * 200:  # an excursion restarts the settle dwell
+    # an excursion of 50 ms (the low-passed force leaves the band) restarts the 0.5 s settle dwell
+    for f in [2.0] * 100 + [2.5] * 25 + [2.0] * 200:
         t += 0.002
         m.update(t, f, t)
     assert m.phase == Phase.SETTLE
-    for _ in range(60):
+    for _ in range(100):
         t += 0.002
         m.update(t, 2.0, t)
     assert m.phase == Phase.SWEEP
+
+
+def _settle_time(forces) -> float | None:
+    """Time from contact to SWEEP [s] for these readings at 500 Hz (None: never settled)."""
+    m = ContactPhaseMachine(2.0, 10.0)
+    t = 0.0
+    for _ in range(4):
+        m.update(t, 2.0, t)
+        t += 0.002
+    assert m.phase == Phase.SETTLE
+    t_contact = t
+    for f in forces:
+        m.update(t, float(f), t)
+        if m.phase == Phase.SWEEP:
+            return t - t_contact
+        t += 0.002
+    return None
+
+
+def test_a_single_spike_or_noise_does_not_restart_the_settle_dwell():
+    """The settle check reads the low-passed force (PhaseConfig.settle_filter): one 0.5 N spike, or
+    white noise of 0.09 N (1.8x the datasheet's 0.05 N, where 250 raw readings in a row within 0.2 N
+    almost never happen), still settles after the 0.5 s dwell; a force off by 0.3 N never does."""
+    spike = [2.0] * 100 + [2.5] + [2.0] * 400
+    assert _settle_time(spike) == pytest.approx(0.5, abs=0.01)
+    rng = np.random.default_rng(3)
+    noisy = 2.0 + 0.09 * rng.standard_normal(2000)
+    assert np.mean(np.abs(noisy[:250] - 2.0) > 0.2) > 0.01  # the raw readings do leave the band
+    assert _settle_time(noisy) == pytest.approx(0.5, abs=0.05)
+    assert _settle_time(2.3 + 0.09 * rng.standard_normal(2000)) is None
 
 
 def test_bad_settings_and_inputs():
