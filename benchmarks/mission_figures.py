@@ -14,7 +14,6 @@ use (``identified``; the truth is 1 / the stiffness scale). About 5 minutes more
     python benchmarks/mission_figures.py [--robust]
 """
 
-import re
 import sys
 from pathlib import Path
 
@@ -42,11 +41,7 @@ if __name__ == "__main__":
         for name in tm.SCENARIOS:
             for case, pert in tm.ROBUST.items():
                 sc, plan, m, _ = tm._run(name, pert)
-                used = [
-                    float(re.match(r"boom compliance x([0-9.]+)", e["detail"]).group(1))
-                    for e in m["events"]
-                    if e["event"] == "identify"
-                ]
+                used = tm._identified(m)
                 print(
                     f"robust {name:14s} {case:22s} "
                     f"rms_N={[round(s['rms_force_error'] or float('nan'), 3) for s in m['strokes']]} "

@@ -31,10 +31,12 @@ from 0.71 N to 1.01 N, at 0.5 to 0.88 N; a small fraction of the decoupling buys
 The gate is 2, not 1: on the 1.2 m boom ``G`` grows with the pitch along the stroke, and at a gate of 1
 a boom softer than assumed (or identified as softer, :mod:`control.compliance`) crossed it mid-sweep;
 the decoupling then switched off under a stuck pad and the stick-slip it had held back rang at the
-boom's bending mode. Keep-out mission RMS per stroke at gates 1 / 2 / 3 / 5, plant nominal, boom x0.5,
-boom and pad x0.5, all x1.5: 0.103 / 0.097 / 0.099 / 0.101 N, 0.224 / 0.190 / 0.193 / 0.195 N,
-0.422 / 0.256 / 0.253 / 0.257 N, 0.143 / 0.133 / 0.134 / 0.131 N (0.5: 0.404 N and 0.506 N in the two
-softer cases; off entirely: 0.122, 0.94, 0.457, 0.182 N). The 3-10 m booms (``G`` >= 13) are not affected.
+boom's bending mode. Keep-out mission RMS per stroke at gates 1 / 2 / 3 / 5 (measured with the
+identification in place, before the settle check read a low-passed force; timing-sensitive
+figures), plant nominal, boom x0.5, boom and pad x0.5, all x1.5: 0.103 / 0.097 / 0.099 / 0.101 N,
+0.224 / 0.190 / 0.193 / 0.195 N, 0.422 / 0.256 / 0.253 / 0.257 N, 0.143 / 0.133 / 0.134 / 0.131 N
+(0.5: 0.404 N and 0.506 N in the two softer cases; off entirely: 0.122, 0.94, 0.457, 0.182 N). The
+3-10 m booms (``G`` >= 13) are not affected.
 """
 
 from __future__ import annotations

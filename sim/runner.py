@@ -59,7 +59,7 @@ from sim.perturb import PlantPerturbation
 from sim.plant import Plant, PlantConfig
 from sim.sensors import Readings, SensorSuite
 from wbc.controller import SensedState, WholeBodyController
-from wbc.deflection import deflected_margin_force
+from wbc.deflection import deflect, deflected_margin_force, deflected_q
 from wbc.kinematics import forward, inverse
 from wbc.params import RobotParams
 from wbc.tasks import BaseHoldTask, Task, TickContext, TipVelocityTask
@@ -480,19 +480,18 @@ class MissionRunner:
         trial scale. A new estimate is put to use (sag model, ``k_eq`` and shear coupling, stability
         guard, whole-body QP) when it differs from the one in use by more than
         :data:`COMPLIANCE_APPLY_STEP` and by more than :data:`COMPLIANCE_APPLY_SIGMAS` of its own
-        standard deviations; the aim offset of the stance is shifted so that the servo command at the current
-        aim point stays what it was (the offset had absorbed the old model's error there).
+        standard deviations; the aim offset of the stance is shifted so that the servo command at the
+        current aim point stays what it was (the offset had absorbed the old model's error there).
         """
         base, q = self.readings.base, np.array(self.readings.q, dtype=float)
         yaw, nominal, g = float(base[2]), self.robot, self.gravity
         p_rigid = forward(base, q, nominal)
 
         def predict(scale: float) -> np.ndarray:
-            model = SagModel(self._scaled_robot(scale), g)
-            d = model.delta(yaw, q)
-            if not np.any(d):  # no equilibrium (SagModel returns zeros): the look says nothing
+            d = deflect(yaw, q, np.zeros(3), self._scaled_robot(scale), g)
+            if not d.converged:  # no equilibrium: the look says nothing
                 return np.full(3, math.nan)
-            return forward(base, np.array([q[0] + d[0], q[1] + d[1], q[2]]), nominal) - p_rigid
+            return forward(base, deflected_q(q, d), nominal) - p_rigid
 
         s = self.compliance.add(np.asarray(mean, dtype=float) - p_rigid, predict, frames, scatter)
         sigma = self.compliance.sigma

@@ -9,7 +9,7 @@ import pytest
 
 from control.compliance import ComplianceEstimator, ComplianceGains
 from control.errors import ControlError
-from wbc.deflection import deflect
+from wbc.deflection import deflect, deflected_q
 from wbc.kinematics import forward
 from wbc.params import RobotParams
 
@@ -86,7 +86,7 @@ def test_the_nonlinear_boom_statics_are_identified():
         r = RobotParams(yaw_stiffness=k_y, pitch_stiffness=k_p)
         d = deflect(0.0, q, np.zeros(3), r, g)
         assert d.converged
-        return forward(base, np.array([q[0] + d.delta[0], q[1] + d.delta[1], q[2]]), robot) - rigid
+        return forward(base, deflected_q(q, d), robot) - rigid
 
     measured = sag(2.0)  # what the half-stiffness plant shows, noise-free
     assert np.linalg.norm(measured) > 0.2  # a large, nonlinear sag
