@@ -21,6 +21,7 @@ MISSION_KEYS: dict[str, tuple[object, str, str]] = {
     "natural_frequency": (4.0, "float+", "rad/s"),
     "damping_ratio": (1.0, "float+", "1"),
     "virtual_mass": (1.0, "float+", "kg"),
+    "clearance": (0.05, "float0", "m"),
 }
 
 
@@ -39,6 +40,7 @@ class MissionParams:
     natural_frequency: float = 4.0  # [rad/s]
     damping_ratio: float = 1.0  # [1]
     virtual_mass: float = 1.0  # [kg]
+    clearance: float = 0.05  # [m] kept between the rover (body, wheels, boom, pad) and every solid
 
     @classmethod
     def from_scenario(cls, mission: dict | None = None) -> MissionParams:

@@ -18,10 +18,15 @@ from wbc.params import RobotParams
 
 @dataclass(frozen=True)
 class KeepOut:
-    """A ground region the rover footprint may not enter."""
+    """A ground region the rover footprint may not enter.
+
+    With ``height > 0`` it is also a solid prism from the ground up to ``height``
+    that the boom and pad must clear (a lander); ``0`` is flat (a crater, a cable).
+    """
 
     name: str
     polygon: np.ndarray  # (N, 2) [m], simple, counter-clockwise
+    height: float = 0.0  # [m]
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,9 @@ TOP_KEYS = ("format", "name", "description", "site", "panels", "rows", "robot", 
 SITE_KEYS = ("bounds", "gravity", "start", "keep_out")
 BOUNDS_KEYS = ("x", "y")
 START_KEYS = ("x", "y", "yaw_deg")
-KEEP_OUT_KEYS = ("name", "polygon")
+KEEP_OUT_KEYS = ("name", "polygon", "height")
+#: the keys every keep-out must have
+KEEP_OUT_REQUIRED = ("name", "polygon")
 PANEL_KEYS = ("id", "center", "width", "height", "azimuth_deg", "tilt_deg", "structure_depth")
 ROW_KEYS = (
     "id",
@@ -491,6 +493,8 @@ def _check_mission(c: _Checker, raw: object, line: int | None) -> dict | None:
         x: object
         if kind == "float+":
             x = c.bounded(value, path, kl, lo=0.0, lo_open=True, unit=unit if unit != "1" else "")
+        elif kind == "float0":
+            x = c.bounded(value, path, kl, lo=0.0, unit=unit if unit != "1" else "")
         elif kind == "fraction_half":
             x = c.bounded(value, path, kl, 0.0, 0.5, hi_open=True)
         elif kind.startswith("enum:"):
@@ -799,14 +803,14 @@ def _check_site(c: _Checker, raw: object, line: int | None) -> dict | None:
     keep_out: list[KeepOut] = []
     out["keep_out_lines"] = []
     if "keep_out" in m:
-        seq = c.seq(m["keep_out"], "site.keep_out", kl("keep_out"), "keep-outs {name, polygon}")
+        seq = c.seq(m["keep_out"], "site.keep_out", kl("keep_out"), "keep-outs {name, polygon, height}")
         names: dict[str, str] = {}
         if seq is None:
             ok = False
         else:
             for i, item in enumerate(seq):
                 path, iline = f"site.keep_out[{i}]", _item_line(seq, i, _line_of(seq, kl("keep_out")))
-                k = c.mapping(item, path, iline, KEEP_OUT_KEYS, KEEP_OUT_KEYS, what="a keep-out")
+                k = c.mapping(item, path, iline, KEEP_OUT_KEYS, KEEP_OUT_REQUIRED, what="a keep-out")
                 if k is None:
                     ok = False
                     continue
@@ -830,10 +834,15 @@ def _check_site(c: _Checker, raw: object, line: int | None) -> dict | None:
                     if "polygon" in k
                     else None
                 )
-                if name is None or poly is None:
+                height = (
+                    c.bounded(k["height"], f"{path}.height", _key_line(k, "height", klin), lo=0.0, unit="m")
+                    if "height" in k
+                    else 0.0
+                )
+                if name is None or poly is None or height is None:
                     ok = False
                     continue
-                keep_out.append(KeepOut(name=name, polygon=poly))
+                keep_out.append(KeepOut(name=name, polygon=poly, height=float(height)))
                 out["keep_out_lines"].append((path, iline))
     out["keep_out"] = keep_out
     out["ok"] = ok

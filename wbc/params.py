@@ -35,6 +35,7 @@ ROBOT_KEYS: dict[str, tuple[object, str, str]] = {
     "pitch_stiffness": (200.0, "float+", "N*m/rad"),
     "yaw_stiffness": (200.0, "float+", "N*m/rad"),
     "pad_width": (0.25, "float+", "m"),
+    "boom_radius": (0.05, "float0", "m"),
     "pad_stiffness": (800.0, "float+", "N/m"),
     "wrist_alignment_deg": (60.0, "angle+", "deg"),
     "stability_margin": (0.10, "float0", "m"),
@@ -74,6 +75,7 @@ class RobotParams:
     pitch_stiffness: float = 200.0  # [N*m/rad]
     yaw_stiffness: float = 200.0  # [N*m/rad]
     pad_width: float = 0.25  # [m]
+    boom_radius: float = 0.05  # [m] the boom as a capsule around the pivot-pad line, for clearance
     pad_stiffness: float = 800.0  # [N/m]
     wrist_alignment: float = math.radians(60.0)  # [rad]
     stability_margin: float = 0.10  # [m]
