@@ -134,7 +134,8 @@ def keep_out_solids(keep_out: KeepOut, index: int) -> list[Solid]:
     out = []
     h = float(keep_out.height)
     for xy in parts:
-        pts = np.vstack([np.column_stack([xy, np.zeros(len(xy))]), np.column_stack([xy, np.full(len(xy), h)])])
+        floor, roof = np.zeros(len(xy)), np.full(len(xy), h)
+        pts = np.vstack([np.column_stack([xy, floor]), np.column_stack([xy, roof])])
         verts, faces = convex_piece(pts)
         out.append(Solid(f"keep-out {keep_out.name}", "keep_out", index, verts, faces))
     return out

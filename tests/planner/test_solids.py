@@ -25,9 +25,11 @@ def _panels(rng: np.random.Generator, n: int) -> list[Panel]:
         tilt = float(rng.choice([0.0, rng.uniform(0, 90), 90.0]))
         w, h = rng.uniform(0.3, 4.0, size=2)
         zmin = 0.5 * h * math.sin(math.radians(tilt))
-        out.append(Panel(id=f"P{k}", center=np.array([*rng.uniform(-20, 20, size=2), zmin + rng.uniform(0, 2)]),
-                         width=float(w), height=float(h), azimuth=float(rng.uniform(-math.pi, math.pi)),
-                         tilt=math.radians(tilt), structure_depth=float(rng.choice([0.0, rng.uniform(0, 1)]))))
+        centre = np.array([*rng.uniform(-20, 20, size=2), zmin + rng.uniform(0, 2)])
+        depth = float(rng.choice([0.0, rng.uniform(0, 1)]))
+        out.append(Panel(id=f"P{k}", center=centre, width=float(w), height=float(h),
+                         azimuth=float(rng.uniform(-math.pi, math.pi)), tilt=math.radians(tilt),
+                         structure_depth=depth))
     return out
 
 
