@@ -52,89 +52,40 @@ paper saw at stroke start. The contact wrench is applied to the pad body with
 Wheel loads are MuJoCo's contact normal forces of the four wheel spheres.
 """
 
+
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from control.errors import LunarsweepError
+from sim import collision_geometry as cg
+from sim.collisions import CollisionMonitor
+from sim.mjcf import build_mjcf
+from sim.pad_contact import PadContactLaw
 from sim.perturb import PlantPerturbation
+from sim.plant_config import BASE_JOINTS, LINK_MASS, PAD_MASS, WHEEL_RADIUS, WHEELS, PlantConfig
 from wbc.params import RobotParams
 
-#: pad mass beyond the wrist force sensor [kg] (taken from ``tip_mass``)
-PAD_MASS = 0.02
-#: mass of each servo-side link (the models lump the rover and boom masses) [kg]
-LINK_MASS = 1e-4
-#: wheel sphere radius [m]
-WHEEL_RADIUS = 0.05
-#: joint names of the free-ish base, in qpos order
-BASE_JOINTS = ("base_x", "base_y", "base_yaw", "base_z", "base_pitch", "base_roll")
-WHEELS = ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")
+# re-exported: the plant's constants and its MJCF builder live in their own modules
+__all__ = [
+    "BASE_JOINTS",
+    "LINK_MASS",
+    "PAD_MASS",
+    "WHEEL_RADIUS",
+    "WHEELS",
+    "Plant",
+    "PlantConfig",
+    "PlantError",
+    "build_mjcf",
+    "plant_robot",
+]
 
 
 class PlantError(LunarsweepError):
     """The plant cannot be built or became numerically invalid."""
-
-
-@dataclass(frozen=True)
-class PlantConfig:
-    """Plant modelling constants that are not robot settings.
-
-    Attributes:
-        timestep: MuJoCo step [s].
-        friction_static: pad-face stiction coefficient μ_s [1].
-        friction_dynamic: pad-face sliding coefficient μ_d [1].
-        shear_stiffness: pad pre-sliding tangential stiffness [N/m].
-        shear_damping: pad pre-sliding tangential damping [N·s/m].
-        pad_damping: pad normal material damping [N·s/m].
-        stick_speed: sliding speed below which the pad sticks again [m/s].
-        structural_damping: damping ratio of the boom's lumped springs [1].
-        servo_kp: boom servo position gains (yaw, pitch [N·m/rad], ext [N/m]).
-        servo_kv: boom servo velocity gains.
-        servo_armature: servo-side reflected inertia (yaw, pitch [kg m²], ext [kg]).
-        drive_kp: drive position gains (x, y [N/m], yaw [N·m/rad]).
-        drive_kv: drive velocity gains.
-        tilt_tipped: base tilt [rad] beyond which the rover counts as tipped over.
-        drive_accel: the drive's acceleration limits (linear [m/s²], yaw [rad/s²]): the commanded
-            ``(v, ω)`` is reached through a ramp, as motor torque and traction allow.
-        servo_accel: the boom servos' acceleration limits (yaw, pitch [rad/s²], ext [m/s²]): the
-            servo amplifiers ramp to a new commanded rate instead of jumping.
-        servo_torque_reserve: torque the yaw and pitch servos have beyond holding the boom
-            [N·m]: their angular acceleration is at most this over the boom's inertia about the
-            pivot (a long boom accelerates slowly).
-        servo_force_reserve: force the extension servo has beyond holding the tip [N]: its
-            acceleration is at most this over the tip mass.
-    """
-
-    timestep: float = 0.002
-    friction_static: float = 0.5
-    friction_dynamic: float = 0.3
-    shear_stiffness: float = 2000.0
-    shear_damping: float = 20.0
-    pad_damping: float = 20.0
-    stick_speed: float = 1e-3
-    structural_damping: float = 0.05
-    servo_kp: tuple[float, float, float] = (2e5, 2e5, 2e5)
-    servo_kv: tuple[float, float, float] = (4e3, 4e3, 4e3)
-    servo_armature: tuple[float, float, float] = (5.0, 5.0, 5.0)
-    drive_kp: tuple[float, float, float] = (2e4, 2e4, 2e4)
-    drive_kv: tuple[float, float, float] = (2e3, 2e3, 1e3)
-    tilt_tipped: float = 0.15
-    drive_accel: tuple[float, float] = (0.5, 1.0)
-    servo_accel: tuple[float, float, float] = (5.0, 5.0, 2.0)
-    servo_torque_reserve: float = 10.0
-    servo_force_reserve: float = 5.0
-
-
-def _f(x: float) -> str:
-    return f"{float(x):.9g}"
-
-
-def _v(a) -> str:
-    return " ".join(_f(x) for x in a)
 
 
 def plant_robot(robot: RobotParams, pert: PlantPerturbation) -> RobotParams:
@@ -150,114 +101,6 @@ def plant_robot(robot: RobotParams, pert: PlantPerturbation) -> RobotParams:
     )
 
 
-def build_mjcf(robot: RobotParams, panels, gravity: float, config: PlantConfig, base_pose=(0, 0, 0)) -> str:
-    """MJCF text of the plant (the boom mass is set at run time; here for the lower extension)."""
-    m = robot.mass
-    length, width = robot.footprint
-    hgt = max(2.0 * robot.com[2], 0.1)
-    ib = [m * (width**2 + hgt**2) / 12, m * (length**2 + hgt**2) / 12, m * (length**2 + width**2) / 12]
-    hx, hy = 0.5 * robot.wheelbase, 0.5 * robot.track
-    ext0 = robot.extension_limits[0]
-    m_tip = max(robot.tip_mass - PAD_MASS, LINK_MASS)
-    kp, kv, arm = config.servo_kp, config.servo_kv, config.servo_armature
-    dkp, dkv = config.drive_kp, config.drive_kv
-    lo, hi = robot.joint_lower, robot.joint_upper
-    li = 1e-6  # [kg m^2] link inertia
-    wheels = "\n".join(
-        f'      <geom name="{n}" type="sphere" size="{WHEEL_RADIUS}"'
-        f' pos="{_v((sx * hx, sy * hy, WHEEL_RADIUS))}"'
-        ' contype="1" conaffinity="0" condim="1" solimp="0.0 0.95 0.002" rgba="0.2 0.2 0.2 1"/>'
-        for n, (sx, sy) in zip(WHEELS, [(1, 1), (1, -1), (-1, 1), (-1, -1)], strict=True)
-    )
-    panel_xml = []
-    for k, p in enumerate(panels):
-        thick = 0.02
-        c = np.asarray(p.center) - 0.5 * thick * np.asarray(p.normal)
-        # box axes: x = u, y = v, z = n
-        xaxis, yaxis = np.asarray(p.u), np.asarray(p.v)
-        panel_xml.append(
-            f'    <geom name="panel{k}" type="box" size="{_v((0.5 * p.width, 0.5 * p.height, 0.5 * thick))}"'
-            f' pos="{_v(c)}" xyaxes="{_v(xaxis)} {_v(yaxis)}" contype="0" conaffinity="0"'
-            ' rgba="0.2 0.3 0.8 0.6"/>'
-        )
-    pw = robot.pad_width
-    x0, y0, yaw0 = (float(v) for v in base_pose)
-    # the body starts turned by yaw0, so the drive slides' axes are given turned back by -yaw0: they move
-    # the base along the site's x and y whatever the start heading (odometry reads them as site x, y)
-    return f"""<mujoco model="lunarsweep_plant">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep="{_f(config.timestep)}" gravity="0 0 {_f(-gravity)}" integrator="implicitfast"/>
-  <default>
-    <geom contype="0" conaffinity="0"/>
-  </default>
-  <worldbody>
-    <geom name="ground" type="plane" size="0 0 1" contype="0" conaffinity="1" condim="1"
-          rgba="0.5 0.5 0.5 1"/>
-{chr(10).join(panel_xml)}
-    <body name="base" pos="{_f(x0)} {_f(y0)} 0" euler="0 0 {_f(yaw0)}">
-      <joint name="base_x" type="slide" axis="{_f(math.cos(yaw0))} {_f(-math.sin(yaw0))} 0" ref="{_f(x0)}"/>
-      <joint name="base_y" type="slide" axis="{_f(math.sin(yaw0))} {_f(math.cos(yaw0))} 0" ref="{_f(y0)}"/>
-      <joint name="base_yaw" type="hinge" axis="0 0 1" ref="{_f(yaw0)}"/>
-      <joint name="base_z" type="slide" axis="0 0 1"/>
-      <joint name="base_pitch" type="hinge" axis="0 1 0" range="-1.2 1.2"/>
-      <joint name="base_roll" type="hinge" axis="1 0 0" range="-1.2 1.2"/>
-      <inertial pos="{_v(robot.com)}" mass="{_f(m)}" diaginertia="{_v(ib)}"/>
-      <geom name="chassis" type="box" size="{_v((0.5 * length, 0.5 * width, 0.05))}"
-            pos="0 0 {_f(robot.com[2])}" rgba="0.8 0.7 0.3 1"/>
-{wheels}
-      <body name="yaw_servo" pos="{_v(robot.mount)}">
-        <joint name="yaw_servo" type="hinge" axis="0 0 1" range="{_f(lo[0])} {_f(hi[0])}"
-               armature="{_f(arm[0])}"/>
-        <inertial pos="0 0 0" mass="{LINK_MASS}" diaginertia="{li} {li} {li}"/>
-        <body name="yaw_flex">
-          <joint name="yaw_flex" type="hinge" axis="0 0 1" stiffness="{_f(robot.yaw_stiffness)}"/>
-          <inertial pos="0 0 0" mass="{LINK_MASS}" diaginertia="{li} {li} {li}"/>
-          <body name="pitch_servo">
-            <joint name="pitch_servo" type="hinge" axis="0 -1 0" range="{_f(lo[1])} {_f(hi[1])}"
-                   armature="{_f(arm[1])}"/>
-            <inertial pos="0 0 0" mass="{LINK_MASS}" diaginertia="{li} {li} {li}"/>
-            <body name="pitch_flex">
-              <joint name="pitch_flex" type="hinge" axis="0 -1 0" stiffness="{_f(robot.pitch_stiffness)}"/>
-              <inertial pos="{_f(0.5 * ext0)} 0 0" mass="{_f(max(robot.linear_density * ext0, LINK_MASS))}"
-                        diaginertia="{li} {li} {li}"/>
-              <geom name="boom" type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" rgba="0.9 0.9 0.9 1"/>
-              <body name="tip">
-                <joint name="ext" type="slide" axis="1 0 0" range="{_f(lo[2])} {_f(hi[2])}"
-                       armature="{_f(arm[2])}"/>
-                <inertial pos="0 0 0" mass="{_f(m_tip)}" diaginertia="{li} {li} {li}"/>
-                <body name="pad">
-                  <inertial pos="0 0 0" mass="{PAD_MASS}" diaginertia="{li} {li} {li}"/>
-                  <site name="wrist" pos="0 0 0"/>
-                  <geom name="pad" type="box" size="0.01 {_f(0.5 * pw)} {_f(0.5 * pw)}" rgba="0.1 0.8 0.1 1"/>
-                </body>
-              </body>
-            </body>
-          </body>
-        </body>
-      </body>
-    </body>
-  </worldbody>
-  <actuator>
-    <position name="drive_x" joint="base_x" kp="{_f(dkp[0])}"/>
-    <position name="drive_y" joint="base_y" kp="{_f(dkp[1])}"/>
-    <position name="drive_yaw" joint="base_yaw" kp="{_f(dkp[2])}"/>
-    <velocity name="drive_vx" joint="base_x" kv="{_f(dkv[0])}"/>
-    <velocity name="drive_vy" joint="base_y" kv="{_f(dkv[1])}"/>
-    <velocity name="drive_vyaw" joint="base_yaw" kv="{_f(dkv[2])}"/>
-    <position name="servo_yaw" joint="yaw_servo" kp="{_f(kp[0])}"/>
-    <position name="servo_pitch" joint="pitch_servo" kp="{_f(kp[1])}"/>
-    <position name="servo_ext" joint="ext" kp="{_f(kp[2])}"/>
-    <velocity name="servo_vyaw" joint="yaw_servo" kv="{_f(kv[0])}"/>
-    <velocity name="servo_vpitch" joint="pitch_servo" kv="{_f(kv[1])}"/>
-    <velocity name="servo_vext" joint="ext" kv="{_f(kv[2])}"/>
-  </actuator>
-  <sensor>
-    <force name="wrist_force" site="wrist"/>
-  </sensor>
-</mujoco>
-"""
-
-
 class Plant:
     """The MuJoCo plant and its pad contact law.
 
@@ -270,6 +113,11 @@ class Plant:
         base_pose: initial ``(x, y, yaw)`` [m, m, rad].
         q0: initial servo joints ``[yaw, pitch, ext]``; default stowed ``[0, 0, ext_min]``.
         settle: seconds of heavily damped settling so the boom starts at rest under gravity.
+        solids: the site's solids (:func:`planner.solids.site_solids`) as collision geometry for the
+            chassis, wheels, boom and pad (:mod:`sim.collision_geometry`); every contact with them is
+            a collision (:attr:`collisions`). With solids the pad's contact law acts only on the face
+            being cleaned (:meth:`set_cleaning_face`); without (``None``) it acts on every panel and the
+            rover touches nothing but the ground.
     """
 
     def __init__(
@@ -282,6 +130,7 @@ class Plant:
         base_pose=(0.0, 0.0, 0.0),
         q0=None,
         settle: float = 1.0,
+        solids=None,
     ) -> None:
         self.pert = perturbation or PlantPerturbation()
         self.config = config or PlantConfig()
@@ -301,7 +150,8 @@ class Plant:
         self.mu_s = mu_s * self.pert.dust_friction_scale
         self.mu_d = min(mu_d * self.pert.dust_friction_scale, self.mu_s)
         self.panels = tuple(panels)
-        self.xml = build_mjcf(self.robot, self.panels, self.gravity, self.config, base_pose)
+        self.solids = None if solids is None else tuple(solids)
+        self.xml = build_mjcf(self.robot, self.panels, self.gravity, self.config, base_pose, self.solids)
         try:
             self.model = mujoco.MjModel.from_xml_string(self.xml)
         except ValueError as exc:  # mujoco raises ValueError on bad XML
@@ -365,28 +215,6 @@ class Plant:
         # integer index arrays: the fastest fancy index (returns a copy)
         self._servo_q_index = np.array(self._servo_adr, dtype=np.intp)
         self._base_q_index = np.array(self._base_adr, dtype=np.intp)
-        # panel geometry for the contact law (plain floats: this runs at every physics step)
-        self._pad_r = 0.5 * self.robot.pad_width
-        self._cos_wrist = math.cos(self.robot.wrist_alignment)
-        self._panel_data = []
-        for p in self.panels:
-            hw, hh = 0.5 * p.width, 0.5 * p.height
-            rad = (math.hypot(hw, hh) + self._pad_r + 0.5) ** 2
-            self._panel_data.append(
-                (
-                    *map(float, p.center),
-                    *map(float, p.normal),
-                    *map(float, p.u),
-                    *map(float, p.v),
-                    hw,
-                    hh,
-                    rad,
-                )
-            )
-        self._pn = np.array([p.normal for p in self.panels], dtype=float).reshape(-1, 3)
-        self._prev_dist = [1.0] * len(self.panels)
-        #: times the pad reached the inside of a panel other than through its face (no force applied)
-        self.intrusions = 0
         # drive and servo references
         # (plain float lists: they are integrated at every physics step)
         self.base_ref = [float(v) for v in base_pose]  # drive position references (x, y, yaw)
@@ -407,15 +235,15 @@ class Plant:
         d.qpos[self.qadr["ext"]] = self.q_ref[2]
         d.qpos[self.qadr["base_z"]] = 0.0
         self._preload_deflection()
-        # contact state
-        self.contact_panel = -1  # index of the panel in contact, -1 none
-        self.last_panel = -1
-        self.anchor = None  # stiction anchor (3,) on the face
-        self.sliding = False
-        self.contact_normal_force = 0.0  # [N]
-        self._ft = (0.0, 0.0, 0.0)  # tangential contact force [N] (contact_tangential_force)
-        self.contact_point = np.zeros(3)
-        self.external_tip_force = np.zeros(3)  # [N] extra push at the pad (tests)
+        r = self.robot
+        self.law = PadContactLaw(
+            self.panels, r.pad_width, r.wrist_alignment, r.pad_stiffness, self.config, self.mu_s, self.mu_d,
+            self._pad_xpos, self._pad_xmat, self._pad_xfrc, self.pad_velocity_xyz, np.zeros(3),
+            every_face=self.solids is None,
+        )
+        self.law.on_release = self._face_released
+        self._pn = self.law.normals  # (per face: the unit normal, for pad_normal)
+        self._setup_collisions()
         self.time = 0.0  # plant time [s] (excludes settling)
         self._apply_controls()
         mujoco.mj_forward(self.model, self.data)
@@ -423,6 +251,56 @@ class Plant:
             self._settle(settle)
 
     # ----------------------------------------------------------- building blocks
+    def _setup_collisions(self) -> None:
+        """The boom cylinder's run-time sizing, the collision monitor and the solids of each panel."""
+        m = self.model
+        self.boom_collider = cg.BoomCollider(
+            m, m.geom("boom").id, self.body["pitch_flex"], self.robot.boom_radius
+        )
+        # rover part of each collision geom (the pivot sphere and the cylinder are both the boom)
+        parts = {n: n for n in ("chassis", *WHEELS, "boom_tip", "pad")}
+        parts |= {"boom_pivot": "boom", "boom": "boom"}
+        part_of = {m.geom(g).id: name for g, name in parts.items()}
+        solid_of = {self.ground_geom: "ground"}
+        #: panel index -> MuJoCo geom ids of its solid
+        self.panel_geoms: dict[int, list[int]] = {}
+        for k, s in enumerate(self.solids or ()):
+            g = m.geom(f"solid{k}").id
+            solid_of[g] = s.name
+            if s.kind == "panel":
+                self.panel_geoms.setdefault(int(s.index), []).append(g)
+        #: the collision episodes (sim.collisions): every MuJoCo contact but a wheel on the ground
+        self.collisions = CollisionMonitor(self.ground_geom, tuple(int(g) for g in self.wheel_geoms),
+                                           part_of, solid_of)
+
+    def set_cleaning_face(self, k: int | None) -> None:
+        """Name the panel whose face the pad is cleaning (``None``: none), from the move toward a
+        stroke to the end of its lift-off.
+
+        With collision solids, the pad's contact law acts on that face (and on a face the pad is
+        still pressed on, until it leaves it: :class:`sim.pad_contact.PadContactLaw`), and the pad and
+        the boom tip get no MuJoCo contacts with those panels' solids; every other solid they touch
+        is a collision. Without solids this only records the face.
+        """
+        self.law.set_faces(k)
+        if self.solids is None:
+            return
+        cleaning = self.law.faces_in_use()
+        aff = self.model.geom_conaffinity
+        for i, geoms in self.panel_geoms.items():
+            for g in geoms:
+                aff[g] = cg.cleaning_affinity(i in cleaning)
+
+    @property
+    def cleaning_face(self) -> int | None:
+        """The panel named by :meth:`set_cleaning_face`."""
+        return self.law.selected
+
+    def _face_released(self, k: int) -> None:
+        """The pad left face ``k`` it was kept on after its stroke: its solid is solid for the pad again."""
+        for g in self.panel_geoms.get(k, ()):
+            self.model.geom_conaffinity[g] = cg.SOLID_AFFINITY
+
     def _ancestor_chain(self, body: int) -> list[int]:
         chain = []
         b = body
@@ -452,6 +330,7 @@ class Plant:
         i_perp = mass * ext**2 / 12.0 + 1e-6
         self._boom_ipos[:] = (0.5 * ext, 0.0, 0.0)
         self._boom_inertia[:] = (1e-6, i_perp, i_perp)
+        self.boom_collider.update(ext)  # the boom cylinder's length follows (after the ipos it is boxed in)
         # the subtree masses of the boom's ancestors and the world (added one by one, as MuJoCo's are)
         sub = self._subtree
         vals = sub.tolist()
@@ -572,108 +451,49 @@ class Plant:
         vx, vy = v * math.cos(psi), v * math.sin(psi)
         self._ctrl[:] = (*self.base_ref, vx, vy, w, *self.q_ref, *self._qdot_eff)
 
-    # ------------------------------------------------------------ contact law
-    def _contact_wrench(self) -> None:
-        """Pad contact force (normal spring + stiction law) into ``xfrc_applied`` of the pad.
+    # ------------------------------------------------------------ contact law (sim.pad_contact)
+    @property
+    def contact_panel(self) -> int:
+        """Index of the panel the pad is in contact with (its contact law), -1 none."""
+        return self.law.contact_panel
 
-        A contact starts only when the pad centre crosses a face plane from the front inside the
-        face rectangle (grown by half the pad width); a pad that reaches the inside of a panel
-        from its side or back is counted in :attr:`intrusions` and gets no force.
-        """
-        xf = self._pad_xfrc
-        ex = self.external_tip_force
-        ex0, ex1, ex2 = float(ex[0]), float(ex[1]), float(ex[2])
-        self.contact_normal_force = 0.0
-        if not self._panel_data:
-            xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
-            return
-        px, py, pz = self._pad_xpos.tolist()
-        hit = -1
-        best = -1e9
-        r = self._pad_r
-        prevs = self._prev_dist
-        for k, (cx, cy, cz, nx, ny, nz, ux, uy, uz, vx, vy, vz, hw, hh, rad) in enumerate(self._panel_data):
-            rx, ry, rz = px - cx, py - cy, pz - cz
-            if rx * rx + ry * ry + rz * rz > rad:
-                prevs[k] = 1.0  # far away (in front or not, it cannot jump into the slab in one step)
-                continue
-            dist = rx * nx + ry * ny + rz * nz
-            inside = abs(rx * ux + ry * uy + rz * uz) <= hw + r and abs(rx * vx + ry * vy + rz * vz) <= hh + r
-            prev = prevs[k]
-            if dist >= 0.0:
-                prevs[k] = dist
-                continue
-            if not inside:
-                prevs[k] = -1.5  # behind the plane, beside the face
-                continue
-            if dist > -0.25 and (k == self.contact_panel or prev >= 0.0):
-                prevs[k] = dist
-                if dist > best:
-                    best, hit = dist, k
-                continue
-            if prev != -2.0:
-                self.intrusions += 1
-            prevs[k] = -2.0  # inside the panel, not through its face: no force
-        if hit < 0:
-            self.contact_panel = -1
-            self.anchor = None
-            self.sliding = False
-            xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
-            return
-        pd = self._panel_data[hit]
-        nx, ny, nz = pd[3], pd[4], pd[5]
-        vx, vy, vz = self.pad_velocity_xyz()
-        # alignment of the boom axis with the inward normal (the self-aligning wrist's range)
-        xm = self._pad_xmat
-        cos_align = -(float(xm[0]) * nx + float(xm[3]) * ny + float(xm[6]) * nz)
-        if cos_align < self._cos_wrist:
-            self.contact_panel = -1
-            self.anchor = None
-            xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
-            return
-        pen = -best
-        vn = vx * nx + vy * ny + vz * nz
-        fn = self.robot.pad_stiffness * pen - self.config.pad_damping * vn
-        self.contact_panel = hit
-        self.last_panel = hit
-        if fn <= 0.0:
-            self.anchor = None
-            xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
-            return
-        if self.anchor is None:
-            self.anchor = [px, py, pz]
-            self.sliding = False
-        cfg = self.config
-        vtx, vty, vtz = vx - vn * nx, vy - vn * ny, vz - vn * nz
-        zx, zy, zz = px - self.anchor[0], py - self.anchor[1], pz - self.anchor[2]
-        zn = zx * nx + zy * ny + zz * nz
-        zx, zy, zz = zx - zn * nx, zy - zn * ny, zz - zn * nz
-        speed = math.sqrt(vtx * vtx + vty * vty + vtz * vtz)
-        if self.sliding and speed < cfg.stick_speed:
-            self.sliding = False
-        if not self.sliding:
-            ks, cs = cfg.shear_stiffness, cfg.shear_damping
-            fx, fy, fz = -ks * zx - cs * vtx, -ks * zy - cs * vty, -ks * zz - cs * vtz
-            if math.sqrt(fx * fx + fy * fy + fz * fz) > self.mu_s * fn:
-                self.sliding = True
-        if self.sliding:
-            if speed > 1e-9:
-                ex_, ey_, ez_ = vtx / speed, vty / speed, vtz / speed
-            else:
-                nzv = math.sqrt(zx * zx + zy * zy + zz * zz)
-                ex_, ey_, ez_ = (zx / nzv, zy / nzv, zz / nzv) if nzv > 1e-12 else (0.0, 0.0, 0.0)
-            f = self.mu_d * fn
-            fx, fy, fz = -f * ex_, -f * ey_, -f * ez_
-            ks = cfg.shear_stiffness
-            self.anchor = [px + fx / ks, py + fy / ks, pz + fz / ks]
-        self.contact_normal_force = fn
-        self._ft = (fx, fy, fz)
-        xf[:] = (ex0 + (fn * nx + fx), ex1 + (fn * ny + fy), ex2 + (fn * nz + fz), 0.0, 0.0, 0.0)
+    @property
+    def last_panel(self) -> int:
+        """Index of the panel the pad was last in contact with, -1 none."""
+        return self.law.last_panel
+
+    @last_panel.setter
+    def last_panel(self, k: int) -> None:
+        self.law.last_panel = k
+
+    @property
+    def contact_normal_force(self) -> float:
+        """Normal force of the pad's contact law in the last step [N]."""
+        return self.law.normal_force
+
+    @property
+    def external_tip_force(self) -> np.ndarray:
+        """Extra push at the pad, site frame [N] (3,) (tests); assigning copies into the law's array."""
+        return self.law.external_force
+
+    @external_tip_force.setter
+    def external_tip_force(self, f) -> None:
+        self.law.external_force[:] = f
 
     @property
     def contact_tangential_force(self) -> np.ndarray:
         """Tangential (friction) force of the last contact on the pad, site frame [N] (3,)."""
-        return np.array(self._ft)
+        return np.array(self.law.tangential)
+
+    @property
+    def sliding(self) -> bool:
+        """The pad slides on the face (else it sticks, or there is no contact)."""
+        return self.law.sliding
+
+    @property
+    def intrusions(self) -> int:
+        """Times the pad reached the inside of a panel other than through its face (no force applied)."""
+        return self.law.intrusions
 
     # -------------------------------------------------------------- stepping
     def step(self, duration: float | None = None) -> None:
@@ -690,13 +510,15 @@ class Plant:
             if n is None:
                 n = self._steps_of[duration] = max(1, int(round(duration / dt)))
         m, d, qpos, ext_adr, mj_step = self.model, self.data, self._qpos, self._ext_adr, self._mj_step
+        contact, scan = self.law.apply, self.collisions.scan
         for _ in range(n):
             if not abs(float(qpos[ext_adr]) - self._ext_mass) < 1e-4:  # update_boom_mass's own test
                 self.update_boom_mass()
             self._integrate_refs(dt)  # (writes the controls)
-            self._contact_wrench()
+            contact()
             mj_step(m, d)
             self.time += dt
+            scan(m, d, self.time)
         if not math.isfinite(sum(qpos.tolist())):  # a nan or inf anywhere makes the sum non-finite
             raise PlantError(f"the plant state became non-finite at t = {self.time:.3f} s")
 
@@ -772,7 +594,7 @@ class Plant:
         """:meth:`pad_normal` as three floats."""
         k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
         if k >= 0:
-            pd = self._panel_data[k]
+            pd = self.law.faces[k]
             return pd[3], pd[4], pd[5]
         r = self.data.xmat[self.body["pad"]]
         return -float(r[0]), -float(r[3]), -float(r[6])
@@ -793,7 +615,7 @@ class Plant:
         r = self.data.site_xmat[self._wrist_site]
         k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
         if k >= 0:
-            nx, ny, nz = self._panel_data[k][3:6]
+            nx, ny, nz = self.law.faces[k][3:6]
         else:  # pad axis = boom axis reversed
             nx, ny, nz = -float(r[0]), -float(r[3]), -float(r[6])
         wx = float(r[0]) * fx + float(r[1]) * fy + float(r[2]) * fz
@@ -817,7 +639,7 @@ class Plant:
         wz = r6 * fx + r7 * fy + r8 * fz
         k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
         if k >= 0:
-            pd = self._panel_data[k]
+            pd = self.law.faces[k]
             nx, ny, nz = pd[3], pd[4], pd[5]
             return wx, wy, wz, -(wx * nx + wy * ny + wz * nz), nx, ny, nz
         # pad axis = boom axis reversed (the sensor's frame for the force, the pad body's for the axis)

@@ -81,7 +81,10 @@ def test_static_wheel_loads_match_the_spec_model():
     hx, hy = robot.wheelbase / 2, robot.track / 2
     xs = np.array([hx, hx, -hx, -hx])
     ys = np.array([hy, -hy, hy, -hy])
-    for q in _random_q(rng, robot, 5):
+    qs = _random_q(rng, robot, 40)
+    # the ground is solid for the boom and the pad: only poses that keep them above it
+    pad_z = robot.mount[2] + qs[:, 2] * np.sin(qs[:, 1])
+    for q in qs[pad_z > 0.5][:5]:
         plant = Plant(robot, (), G, config=cfg, q0=q, settle=0.6)
         loads = plant.wheel_loads()
         weight = plant.total_mass() * G
@@ -170,7 +173,8 @@ def test_compliant_boom_sags_like_the_statics():
     from wbc.deflection import deflect
 
     robot = RobotParams()
-    for q in ([0.0, 0.0, 10.0], [0.8, 0.6, 6.0]):
+    # (the ground is solid for the pad: the 10 m boom pitched up 0.3 rad sags 0.2 rad, its pad 2.4 m up)
+    for q in ([0.0, 0.3, 10.0], [0.8, 0.6, 6.0]):
         plant = Plant(robot, (), G, q0=q, settle=2.0)
         d = deflect(0.0, np.array(q), np.zeros(3), robot, G)
         np.testing.assert_allclose(plant.deflection(), d.delta, atol=2e-3)

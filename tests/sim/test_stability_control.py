@@ -150,11 +150,12 @@ def test_wbc_limits_a_hard_push_on_a_horizontal_face():
     assert plant.contact_normal_force < 0.5 * peak["f"]  # and it let go
 
 
-@pytest.mark.parametrize("ext", [5.0, 7.5])
-def test_compliant_boom_tipping_force_matches_the_deflected_statics(ext):
-    """k_theta = 200: the plant's real tipping force under a downward push is the deflected model's."""
+@pytest.mark.parametrize("ext, pitch", [(5.0, 0.2), (7.5, 0.5)])
+def test_compliant_boom_tipping_force_matches_the_deflected_statics(ext, pitch):
+    """k_theta = 200: the plant's real tipping force under a downward push is the deflected model's.
+    (The ground is solid for the pad: the pitch keeps the pad above it at the tipping force.)"""
     robot = RobotParams()
-    q = np.array([0.0, 0.2, ext])
+    q = np.array([0.0, pitch, ext])
     u = np.array([0.0, 0.0, -1.0])
     f_bent = tipping_force(0.0, q, u, robot, G, deflected=True)
     f_rigid = tipping_force(0.0, q, u, robot, G, deflected=False)

@@ -1,0 +1,159 @@
+r"""The plant's collision geometry: the site's solids against the rover's parts (``spec/scenario.md``,
+*Solids*).
+
+What collides with what is set by MuJoCo's bitmasks (a pair collides when ``contype₁ & conaffinity₂``
+or ``contype₂ & conaffinity₁``); the world's geoms (ground, solids) carry only affinities, the rover's
+only types, so no two world geoms and no two rover parts ever make a contact:
+
+====================  ======================  =========================================================
+geom                  contype / conaffinity   collides with
+====================  ======================  =========================================================
+ground (plane)        0 / WHEEL|BOOM|TIP      the wheels (the rover stands on them), the boom, the pad
+solid (convex mesh)   0 / BODY|BOOM|TIP       the chassis, the wheels, the boom, the boom tip, the pad
+wheel (sphere)        WHEEL|BODY / 0          the ground (wheel loads) and the solids
+chassis (box)         BODY / 0                the solids only (it stands on the ground: no contact)
+boom (sphere, cyl.)   BOOM / 0                the ground and every solid
+boom tip, pad         TIP / 0                 the ground and every solid but the one being cleaned
+====================  ======================  =========================================================
+
+The **chassis** is the footprint rectangle from the ground to the pivot height. The **boom** is the
+spec's capsule of ``boom_radius`` around the pivot--pad line, built of three convex pieces whose union
+is exactly that capsule: a sphere at the pivot, a cylinder from the pivot to :data:`TIP_LENGTH` short
+of the pad (its length follows the extension, :class:`BoomCollider`), and the *boom tip*, a capsule
+over the last :data:`TIP_LENGTH` whose far cap is the capsule's end at the pad. The boom tip and the
+**pad** (a square of ``pad_width``, 2 cm thick) may touch the face they clean: while a stroke runs
+(from the move toward it to the end of its lift-off) the TIP bit is cleared from that panel's solid
+(:func:`cleaning_affinity`), and the pad's own contact law acts there instead.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+#: contype bit of the wheels (against the ground)
+WHEEL = 1
+#: contype bit of the rover body parts that collide with the solids only (chassis, wheels)
+BODY = 2
+#: contype bit of the boom (pivot sphere and cylinder)
+BOOM = 4
+#: contype bit of the boom tip and the pad (cleared on the face being cleaned)
+TIP = 8
+#: conaffinity of the ground plane
+GROUND_AFFINITY = WHEEL | BOOM | TIP
+#: conaffinity of every solid
+SOLID_AFFINITY = BODY | BOOM | TIP
+#: length of the boom's last piece, which may touch the face being cleaned (``spec/plan.md``) [m]
+TIP_LENGTH = 0.05
+#: shortest boom cylinder (the extension's lower limit is far above this) [m]
+MIN_CYLINDER = 1e-3
+#: solid colours: panels blue, keep-outs brown
+_RGBA = {"panel": "0.2 0.3 0.8 0.6", "keep_out": "0.6 0.4 0.2 0.6"}
+
+
+def _num(x: float) -> str:
+    return f"{float(x):.9g}"
+
+
+def _nums(a) -> str:
+    return " ".join(_num(x) for x in np.ravel(a))
+
+
+def solid_assets_xml(solids: Sequence) -> str:
+    """``<mesh>`` assets of the solids (:class:`planner.solids.Solid`), one per convex piece."""
+    return "\n".join(
+        f'    <mesh name="solid{k}" vertex="{_nums(s.vertices)}" face="{_nums(s.faces)}"/>'
+        for k, s in enumerate(solids)
+    )
+
+
+def solid_geoms_xml(solids: Sequence) -> str:
+    """World ``<geom>`` elements of the solids: convex meshes that collide with the rover's parts."""
+    return "\n".join(
+        f'    <geom name="solid{k}" type="mesh" mesh="solid{k}" contype="0" conaffinity="{SOLID_AFFINITY}"'
+        f' condim="3" rgba="{_RGBA.get(s.kind, "0.5 0.5 0.5 0.6")}"/>'
+        for k, s in enumerate(solids)
+    )
+
+
+def cleaning_affinity(cleaning: bool) -> int:
+    """Conaffinity of a solid: without :data:`TIP` while its face is the one being cleaned."""
+    return SOLID_AFFINITY & ~TIP if cleaning else SOLID_AFFINITY
+
+
+def chassis_box(footprint: Sequence[float], pivot_height: float) -> tuple[tuple[float, float, float], float]:
+    """``(half sizes, centre height)`` [m] of the chassis box: the footprint from the ground to the pivot."""
+    h = max(float(pivot_height), 1e-3)
+    return (0.5 * float(footprint[0]), 0.5 * float(footprint[1]), 0.5 * h), 0.5 * h
+
+
+def cylinder_span(ext: float) -> tuple[float, float]:
+    """``(centre, half length)`` [m] along the boom axis of the boom cylinder at extension ``ext``:
+    from the pivot to :data:`TIP_LENGTH` short of the pad."""
+    length = max(float(ext) - TIP_LENGTH, MIN_CYLINDER)
+    return 0.5 * length, 0.5 * length
+
+
+class BoomCollider:
+    """Keeps the boom cylinder's geometry and MuJoCo's bounding data in step with the extension.
+
+    MuJoCo takes a geom's size, position and bounding data (``geom_rbound``, ``geom_aabb``) from the
+    model, and the boom body's bounding-volume hierarchy (``bvh_aabb``, one node: the body has this
+    one geom; a box in the body's *inertial* frame, which moves with the boom's mass) from the model
+    too: all of it is rewritten here when the extension changes (:meth:`update`), before the step's
+    collision detection, so that the broadphase and midphase see the boom as long as it is.
+
+    Args:
+        model: the compiled ``mujoco.MjModel``.
+        geom: id of the boom cylinder (its axis along the body's ``x``).
+        body: id of the body that carries it (and nothing else).
+        radius: ``robot.boom_radius`` [m].
+    """
+
+    def __init__(self, model, geom: int, body: int, radius: float) -> None:
+        if int(model.body_geomnum[body]) != 1:
+            raise ValueError("the boom cylinder must be the only geom of its body (one BVH node)")
+        self.radius = float(radius)
+        self._size = model.geom_size[geom]
+        self._pos = model.geom_pos[geom]
+        self._rbound = model.geom_rbound[geom : geom + 1]
+        self._aabb = model.geom_aabb[geom]
+        self._bvh = model.bvh_aabb[int(model.body_bvhadr[body])]
+        self._ipos = model.body_ipos[body]
+        iquat = np.asarray(model.body_iquat[body], dtype=float)
+        if not np.allclose(np.abs(iquat), (1.0, 0.0, 0.0, 0.0)):
+            raise ValueError("the boom body's inertial frame must be aligned with the body")
+        self.ext = math.nan
+
+    def update(self, ext: float) -> None:
+        """Size the cylinder for extension ``ext`` [m] (call after the body's ``ipos`` was set)."""
+        centre, half = cylinder_span(ext)
+        r = self.radius
+        self._size[0], self._size[1] = r, half
+        self._pos[:] = (centre, 0.0, 0.0)
+        self._rbound[0] = math.sqrt(half * half + r * r)
+        # local box of the geom (its own frame: the cylinder's axis is its z)
+        self._aabb[:] = (0.0, 0.0, 0.0, r, r, half)
+        # the body's one BVH node: the same box in the body's inertial frame (axes of the body)
+        ix, iy, iz = self._ipos.tolist()
+        self._bvh[:] = (centre - ix, -iy, -iz, half, r, r)
+        self.ext = float(ext)
+
+
+__all__ = [
+    "BODY",
+    "BOOM",
+    "BoomCollider",
+    "GROUND_AFFINITY",
+    "SOLID_AFFINITY",
+    "TIP",
+    "TIP_LENGTH",
+    "WHEEL",
+    "chassis_box",
+    "cleaning_affinity",
+    "cylinder_span",
+    "solid_assets_xml",
+    "solid_geoms_xml",
+]
