@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 #: a part that has not touched its solid for this long has ended its contact episode [s]
-EPISODE_GAP = 0.1
+EPISODE_GAP = 0.5
 
 
 @dataclass
@@ -130,8 +130,14 @@ class CollisionMonitor:
         for key, d in depth.items():
             c = self._open.get(key)
             if c is None:
-                c = Collision(t, self.part_of.get(key[0], f"geom {key[0]}"),
-                              self.solid_of.get(key[1], f"geom {key[1]}"), d, force[key], t)
+                c = Collision(
+                    t,
+                    self.part_of.get(key[0], f"geom {key[0]}"),
+                    self.solid_of.get(key[1], f"geom {key[1]}"),
+                    d,
+                    force[key],
+                    t,
+                )
                 self._open[key] = c
                 self.episodes.append(c)
                 self.new.append(c)

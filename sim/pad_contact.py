@@ -76,8 +76,17 @@ class PadContactLaw:
         for p in panels:
             hw, hh = 0.5 * p.width, 0.5 * p.height
             rad = (math.hypot(hw, hh) + self._pad_r + 0.5) ** 2
-            self.faces.append((*map(float, p.center), *map(float, p.normal), *map(float, p.u),
-                               *map(float, p.v), hw, hh, rad))
+            self.faces.append(
+                (
+                    *map(float, p.center),
+                    *map(float, p.normal),
+                    *map(float, p.u),
+                    *map(float, p.v),
+                    hw,
+                    hh,
+                    rad,
+                )
+            )
         self.normals = np.array([p.normal for p in panels], dtype=float).reshape(-1, 3)
         self._prev_dist = [1.0] * len(self.faces)
         self.every_face = bool(every_face)

@@ -52,7 +52,6 @@ paper saw at stroke start. The contact wrench is applied to the pad body with
 Wheel loads are MuJoCo's contact normal forces of the four wheel spheres.
 """
 
-
 from __future__ import annotations
 
 import math
@@ -237,8 +236,18 @@ class Plant:
         self._preload_deflection()
         r = self.robot
         self.law = PadContactLaw(
-            self.panels, r.pad_width, r.wrist_alignment, r.pad_stiffness, self.config, self.mu_s, self.mu_d,
-            self._pad_xpos, self._pad_xmat, self._pad_xfrc, self.pad_velocity_xyz, np.zeros(3),
+            self.panels,
+            r.pad_width,
+            r.wrist_alignment,
+            r.pad_stiffness,
+            self.config,
+            self.mu_s,
+            self.mu_d,
+            self._pad_xpos,
+            self._pad_xmat,
+            self._pad_xfrc,
+            self.pad_velocity_xyz,
+            np.zeros(3),
             every_face=self.solids is None,
         )
         self.law.on_release = self._face_released
@@ -270,8 +279,9 @@ class Plant:
             if s.kind == "panel":
                 self.panel_geoms.setdefault(int(s.index), []).append(g)
         #: the collision episodes (sim.collisions): every MuJoCo contact but a wheel on the ground
-        self.collisions = CollisionMonitor(self.ground_geom, tuple(int(g) for g in self.wheel_geoms),
-                                           part_of, solid_of)
+        self.collisions = CollisionMonitor(
+            self.ground_geom, tuple(int(g) for g in self.wheel_geoms), part_of, solid_of
+        )
 
     def set_cleaning_face(self, k: int | None) -> None:
         """Name the panel whose face the pad is cleaning (``None``: none), from the move toward a
