@@ -11,9 +11,10 @@ perturbation on a local process pool (or a Ray cluster) and writes
 - ``DIR/summary.json`` and ``DIR/summary.png``: success rate, distributions,
   correlations of parameters with failure and with RMS force error.
 
-A run succeeds when the rover did not tip, the largest contact force stayed at
-or below ``mission.force_limit`` and ``coverage_achieved >= 0.99 *
-coverage_planned``. The summary is computed from the records sorted by index;
+A run succeeds when it passes the safety verdict of :mod:`sim.verdict` in every
+phase (no tip-over, contact and wrist forces at or below ``mission.force_limit``,
+no wheel load at zero, no collision, no mission ended early) and
+``coverage_achieved >= 0.99 * coverage_planned``. The summary is computed from the records sorted by index;
 everything that differs between reruns (wall times, worker count, backend) is
 under its ``timing`` key only.
 """
@@ -44,6 +45,7 @@ from sim.campaign_spec import (
     sample_dropouts,
     sample_parameters,
 )
+from sim.verdict import safety_failures
 
 SUMMARY_FORMAT = "lunarsweep.campaign-summary/1"
 STATE_FORMAT = "lunarsweep.campaign-state/1"
@@ -61,6 +63,10 @@ METRIC_KEYS = (
     "tipped",
     "mission_time",
     "sim_seconds",
+    # the safety verdict's (sim.verdict)
+    "max_wrist_force",
+    "collision_count",
+    "aborted",
 )
 #: metrics whose distribution the summary reports
 SUMMARY_METRICS = (
@@ -163,21 +169,18 @@ def _jsonable(v):
 def judge(metrics: dict | None, force_limit: float) -> tuple[bool, list[str]]:
     """Success flag and failure reasons of one run's metrics subset.
 
-    Reasons: ``error`` (the run raised), ``tipped``, ``force_over_limit`` (``max_force >
-    force_limit``), ``coverage_short`` (``coverage_achieved < 0.99 coverage_planned``),
-    ``missing_metric`` (a metric needed for the verdict is absent or not finite).
+    Reasons: ``error`` (the run raised); the safety verdict of :func:`sim.verdict.safety_failures`
+    (``tipped``, ``force_over_limit``, ``wrist_force_over_limit``, ``wheel_load_zero``, ``collision``,
+    ``aborted``, ``missing_metric``: in every phase of the mission, driving included);
+    ``coverage_short`` (``coverage_achieved < 0.99 coverage_planned``; a missing coverage is
+    ``missing_metric`` too).
     """
     if metrics is None:
         return False, ["error"]
-    reasons: list[str] = []
-    tipped, fmax = metrics.get("tipped"), metrics.get("max_force")
+    reasons = safety_failures(metrics, force_limit)
     cov, planned = metrics.get("coverage_achieved"), metrics.get("coverage_planned")
-    if tipped is None or fmax is None or cov is None or planned is None:
-        reasons.append("missing_metric")
-    if tipped:
-        reasons.append("tipped")
-    if fmax is not None and fmax > force_limit:
-        reasons.append("force_over_limit")
+    if (cov is None or planned is None) and "missing_metric" not in reasons:
+        reasons.insert(0, "missing_metric")
     if cov is not None and planned is not None and cov < COVERAGE_FRACTION * planned:
         reasons.append("coverage_short")
     return not reasons, reasons
@@ -626,6 +629,10 @@ def summarize(
         "criteria": {
             "tipped": False,
             "max_force_at_most": force_limit,
+            "max_wrist_force_at_most": force_limit,
+            "min_wheel_load_above": 0.0,
+            "collisions": 0,
+            "aborted": False,
             "coverage_fraction_of_planned": COVERAGE_FRACTION,
         },
         "runs": runs,

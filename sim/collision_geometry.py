@@ -118,6 +118,7 @@ class BoomCollider:
         self.radius = float(radius)
         self._size = model.geom_size[geom]
         self._pos = model.geom_pos[geom]
+        model.geom_sameframe[geom] = 0  # (its position moves at run time: never the body's frame)
         self._rbound = model.geom_rbound[geom : geom + 1]
         self._aabb = model.geom_aabb[geom]
         self._bvh = model.bvh_aabb[int(model.body_bvhadr[body])]
@@ -142,8 +143,55 @@ class BoomCollider:
         self.ext = float(ext)
 
 
+class PadOrienter:
+    """Turns the pad's box the way the self-aligning wrist holds it.
+
+    The pad starts square to the boom. Seated on a face, the wrist turns it flat onto that face (the
+    box's thin axis along the face normal); the plant keeps it facing that face while the boom moves
+    away and squares it again once the boom is stowed (:class:`sim.plant.Plant`).
+    :meth:`hold` writes the box's orientation in its body and, since the box is the only geom of the
+    pad body, that body's bounding box (MuJoCo takes both from the model).
+
+    Args:
+        model: the compiled ``mujoco.MjModel``.
+        geom: id of the pad box (thin along its ``x``).
+        body: id of the pad body (the box is its only geom, at its origin).
+    """
+
+    def __init__(self, model, geom: int, body: int) -> None:
+        if int(model.body_geomnum[body]) != 1:
+            raise ValueError("the pad box must be the only geom of its body (one BVH node)")
+        self._quat = model.geom_quat[geom]
+        # MuJoCo copies the body's frame to a geom compiled as sitting on it (``geom_sameframe``) and
+        # would ignore a new ``geom_quat``: the box is made a geom with a frame of its own
+        model.geom_sameframe[geom] = 0
+        self._half = np.asarray(model.geom_size[geom], dtype=float).copy()
+        self._bvh = model.bvh_aabb[int(model.body_bvhadr[body])]
+        self._ipos = np.asarray(model.body_ipos[body], dtype=float).copy()
+        self._q = np.zeros(4)
+
+    def square(self) -> None:
+        """Square to the boom again (the box's compiled pose)."""
+        self._quat[:] = (1.0, 0.0, 0.0, 0.0)
+        h = self._half
+        self._bvh[:] = (-self._ipos[0], -self._ipos[1], -self._ipos[2], h[0], h[1], h[2])
+
+    def hold(self, body_xmat, normal, u, v) -> None:
+        """Lay the box flat on the face ``(normal, u, v)`` (unit, site frame), the pad body's
+        orientation being ``body_xmat`` (9,) row-major."""
+        import mujoco  # (local: this module's builders are plain text)
+
+        r_body = np.asarray(body_xmat, dtype=float).reshape(3, 3)
+        local = r_body.T @ np.column_stack([normal, u, v])
+        mujoco.mju_mat2Quat(self._q, local.reshape(9))
+        self._quat[:] = self._q
+        half = np.abs(local) @ self._half
+        self._bvh[:] = (-self._ipos[0], -self._ipos[1], -self._ipos[2], half[0], half[1], half[2])
+
+
 __all__ = [
     "BODY",
+    "PadOrienter",
     "BOOM",
     "BoomCollider",
     "GROUND_AFFINITY",

@@ -146,6 +146,27 @@ class CollisionMonitor:
                 c.force = max(c.force, force[key])
                 c.t_end = t
 
+    def note(self, part: int, solid: int, depth: float, t: float) -> None:
+        """A part found inside a solid without a MuJoCo contact (the pad inside a panel it was
+        exempt from, :mod:`sim.exemption`): an episode like a contact's, with no force."""
+        key = (int(part), int(solid))
+        c = self._open.get(key)
+        if c is None:
+            c = Collision(
+                t,
+                self.part_of.get(key[0], f"geom {key[0]}"),
+                self.solid_of.get(key[1], f"geom {key[1]}"),
+                float(depth),
+                0.0,
+                t,
+            )
+            self._open[key] = c
+            self.episodes.append(c)
+            self.new.append(c)
+        else:
+            c.depth = max(c.depth, float(depth))
+            c.t_end = t
+
     def take_new(self) -> list[Collision]:
         """The episodes started since the last call (the caller labels them with its context)."""
         out, self.new = self.new, []

@@ -1,7 +1,10 @@
 """``lunarsweep simulate`` and ``lunarsweep demo`` (wired into :mod:`planner.cli`).
 
-Exit codes: 0 done, 1 the mission could not be run (the plant failed), 2 bad
-input (a one-line message naming the file and the key). Progress goes to
+Exit codes: 0 done, 1 the mission could not be run (the plant failed) or ended
+early where it stood (a stow that could not finish, a tip-over: ``metrics.json``
+is written and says why under ``aborted``), 2 bad input (a one-line message
+naming the file and the key). Collisions are printed one line each and listed in
+``metrics.json``. Progress goes to
 stderr, the paths written and a one-line summary to stdout.
 """
 
@@ -151,6 +154,9 @@ def simulate_command(
         _err(f"simulation failed: {exc}")
         return 1
     _report(metrics, Path(outdir))
+    if metrics.get("aborted"):
+        _err(f"simulate: the mission ended early: {metrics['aborted']}")
+        return 1
     return 0
 
 
@@ -162,8 +168,14 @@ def _report(m: dict, out: Path) -> None:
         "of mission time "
         f"({m['wall_seconds']:.1f} s wall): RMS force error {rms_s}, max force {m['max_force']:.2f} N, "
         f"coverage {100 * m['coverage_achieved']:.1f} % (planned {100 * m['coverage_planned']:.1f} %), "
-        f"min wheel load {m['min_wheel_load'] or 0:.1f} N, tipped: {'YES' if m['tipped'] else 'no'}"
+        f"min wheel load {m['min_wheel_load'] or 0:.1f} N, tipped: {'YES' if m['tipped'] else 'no'}, "
+        f"collisions: {m.get('collision_count', 0)}"
     )
+    for c in m.get("collisions") or []:
+        print(
+            f"collision at t = {c['t']:.1f} s (stroke {c['stroke']}, {c['phase']}): {c['part']} touched "
+            f"{c['solid']}, {1000.0 * c['depth']:.1f} mm deep, {c['force']:.1f} N"
+        )
     for name in ("metrics.json", "log.npz", "force.png", "coverage.png"):
         print(out / name)
 

@@ -14,10 +14,9 @@ velocity and the anchor is dragged along; it sticks again when the sliding speed
 wrench is applied to the pad body with ``xfrc_applied`` at every physics step.
 
 **Which faces.** Without collision solids the law acts on every panel. With them (the plant's
-MuJoCo geometry then makes every other contact a collision), it acts on the face being cleaned
-(:meth:`PadContactLaw.set_faces`) and, until the pad has left it, on the face the pad is still
-pressed on: a stroke's lift-off that ends with the pad resting on its face keeps that contact soft
-(the pad on its way from the stroke) instead of turning it into a MuJoCo contact at once.
+MuJoCo geometry then makes every other contact a collision), it acts on the faces the plant names
+(:meth:`PadContactLaw.set_active`): the one being cleaned and those just cleaned that the pad has not
+cleared yet (:mod:`sim.exemption`).
 """
 
 from __future__ import annotations
@@ -92,7 +91,6 @@ class PadContactLaw:
         self.every_face = bool(every_face)
         #: (index, face data) of the faces the law acts on now
         self.active = list(enumerate(self.faces)) if every_face else []
-        self.selected: int | None = None  # the face being cleaned (with collision solids)
         #: times the pad reached the inside of a panel other than through its face (no force applied)
         self.intrusions = 0
         self.contact_panel = -1  # index of the panel in contact, -1 none
@@ -101,41 +99,26 @@ class PadContactLaw:
         self.sliding = False
         self.normal_force = 0.0  # [N]
         self.tangential = (0.0, 0.0, 0.0)  # tangential contact force [N]
-        #: called with the face index when the pad leaves a face it was kept on (see set_faces)
-        self.on_release: Callable[[int], None] | None = None
 
     # ------------------------------------------------------------------ faces
-    def set_faces(self, k: int | None) -> None:
-        """Act on face ``k`` (``None``: on none) and on the face the pad is pressed on until it leaves.
-
-        Ignored when the law acts on every face.
-        """
-        self.selected = None if k is None else int(k)
+    def set_active(self, faces: set[int]) -> None:
+        """Act on ``faces`` (indices) from now; ignored when the law acts on every face. A face taken up
+        starts a contact only when the pad crosses it from the front from here on."""
         if self.every_face:
             return
-        keep = {self.selected} if self.selected is not None else set()
-        if self.contact_panel >= 0:
-            keep.add(self.contact_panel)
         before = self.faces_in_use()
-        self.active = [(i, self.faces[i]) for i in sorted(keep)]
+        self.active = [(i, self.faces[i]) for i in sorted(faces)]
         px, py, pz = self._pad_xpos.tolist()
-        for i in keep - before:
-            # a face taken up now: a contact starts only by crossing it from the front from here on
+        for i in set(faces) - before:
             cx, cy, cz, nx, ny, nz = self.faces[i][:6]
             dist = (px - cx) * nx + (py - cy) * ny + (pz - cz) * nz
             self._prev_dist[i] = dist if dist >= 0.0 else -1.5
+        if self.contact_panel >= 0 and self.contact_panel not in faces:
+            self.contact_panel, self.anchor, self.sliding = -1, None, False
 
     def faces_in_use(self) -> set[int]:
         """Indices of the faces the law acts on now."""
         return {i for i, _ in self.active}
-
-    def _left(self, k: int) -> None:
-        """The pad left face ``k``: drop it unless it is the selected one."""
-        if self.every_face or k == self.selected or k < 0:
-            return
-        self.active = [(i, f) for i, f in self.active if i != k]
-        if self.on_release is not None:
-            self.on_release(k)
 
     # -------------------------------------------------------------- the law
     def apply(self) -> None:
@@ -180,13 +163,10 @@ class PadContactLaw:
                 self.intrusions += 1
             prevs[k] = -2.0  # inside the panel, not through its face: no force
         if hit < 0:
-            left = self.contact_panel
             self.contact_panel = -1
             self.anchor = None
             self.sliding = False
             xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
-            if left >= 0:
-                self._left(left)
             return
         pd = self.faces[hit]
         nx, ny, nz = pd[3], pd[4], pd[5]
@@ -195,12 +175,9 @@ class PadContactLaw:
         xm = self._pad_xmat
         cos_align = -(float(xm[0]) * nx + float(xm[3]) * ny + float(xm[6]) * nz)
         if cos_align < self._cos_wrist:
-            left = self.contact_panel
             self.contact_panel = -1
             self.anchor = None
             xf[:] = (ex0, ex1, ex2, 0.0, 0.0, 0.0)
-            if left >= 0:
-                self._left(left)
             return
         pen = -best
         vn = vx * nx + vy * ny + vz * nz

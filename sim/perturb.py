@@ -44,6 +44,9 @@ class PlantPerturbation:
             overrides above) [1].
         force_dropouts: ``((t_start, duration), ...)`` [s, s] of mission time
             during which the force sensor delivers no reading.
+        force_bias: ``(f_x, f_y, f_z)`` [N], site frame: an offset the wrist sensor adds to its
+            reading (drift, a knock) from mission time ``force_bias_from`` on.
+        force_bias_from: [s].
     """
 
     pitch_stiffness_scale: float = 1.0
@@ -58,6 +61,8 @@ class PlantPerturbation:
     rover_mass_scale: float = 1.0
     dust_friction_scale: float = 1.0
     force_dropouts: tuple[tuple[float, float], ...] = ()
+    force_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    force_bias_from: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -103,6 +108,20 @@ class PlantPerturbation:
                 )
             drop.append((t0, dur))
         object.__setattr__(self, "force_dropouts", tuple(drop))
+        try:
+            bias = tuple(float(v) for v in self.force_bias)
+        except (TypeError, ValueError) as exc:
+            raise PerturbationError(
+                f"perturbation.force_bias: expected three numbers [N], got {self.force_bias!r}"
+            ) from exc
+        if len(bias) != 3 or not all(math.isfinite(v) for v in bias):
+            raise PerturbationError(
+                f"perturbation.force_bias: expected three finite numbers [N], got {bias!r}"
+            )
+        object.__setattr__(self, "force_bias", bias)
+        t_b = self.force_bias_from
+        if not isinstance(t_b, (int, float)) or not math.isfinite(t_b) or t_b < 0:
+            raise PerturbationError(f"perturbation.force_bias_from: expected a number >= 0 [s], got {t_b!r}")
 
     @property
     def is_nominal(self) -> bool:
@@ -117,6 +136,7 @@ class PlantPerturbation:
         """JSON-ready mapping (tuples become lists); :meth:`from_dict` inverts it."""
         d = asdict(self)
         d["force_dropouts"] = [list(p) for p in self.force_dropouts]
+        d["force_bias"] = list(self.force_bias)
         return d
 
     @classmethod
@@ -135,4 +155,6 @@ class PlantPerturbation:
         kw = dict(data)
         if "force_dropouts" in kw:
             kw["force_dropouts"] = tuple(tuple(p) for p in (kw["force_dropouts"] or ()))
+        if "force_bias" in kw:
+            kw["force_bias"] = tuple(kw["force_bias"] or (0.0, 0.0, 0.0))
         return cls(**kw)

@@ -62,6 +62,7 @@ import numpy as np
 from control.errors import LunarsweepError
 from sim import collision_geometry as cg
 from sim.collisions import CollisionMonitor
+from sim.exemption import CleaningFaceExemption
 from sim.mjcf import build_mjcf
 from sim.pad_contact import PadContactLaw
 from sim.perturb import PlantPerturbation
@@ -81,6 +82,12 @@ __all__ = [
     "build_mjcf",
     "plant_robot",
 ]
+
+
+#: physics steps between re-orientations of the pad box (its wrist holds it facing a face)
+PAD_ORIENT_EVERY = 50
+#: the boom counts as stowed for the pad's wrist within this of yaw 0, pitch 0 [rad], shortest extension [m]
+PAD_SQUARE_TOL = 0.05
 
 
 class PlantError(LunarsweepError):
@@ -250,7 +257,6 @@ class Plant:
             np.zeros(3),
             every_face=self.solids is None,
         )
-        self.law.on_release = self._face_released
         self._pn = self.law.normals  # (per face: the unit normal, for pad_normal)
         self._setup_collisions()
         self.time = 0.0  # plant time [s] (excludes settling)
@@ -266,6 +272,8 @@ class Plant:
         self.boom_collider = cg.BoomCollider(
             m, m.geom("boom").id, self.body["pitch_flex"], self.robot.boom_radius
         )
+        self.pad_orienter = cg.PadOrienter(m, m.geom("pad").id, self.body["pad"])
+        self._pad_face, self._orient_steps = -1, 0  # the face the pad box is laid on (-1: square)
         # rover part of each collision geom (the pivot sphere and the cylinder are both the boom)
         parts = {n: n for n in ("chassis", *WHEELS, "boom_tip", "pad")}
         parts |= {"boom_pivot": "boom", "boom": "boom"}
@@ -282,34 +290,49 @@ class Plant:
         self.collisions = CollisionMonitor(
             self.ground_geom, tuple(int(g) for g in self.wheel_geoms), part_of, solid_of
         )
+        #: the panels the pad and the boom tip may overlap (the face being cleaned)
+        self.exemption = CleaningFaceExemption(
+            m,
+            self.data,
+            self.panel_geoms,
+            {n: m.geom(n).id for n in ("pad", "boom_tip")},
+            self.collisions,
+            on_change=self.law.set_active,
+        )
 
     def set_cleaning_face(self, k: int | None) -> None:
         """Name the panel whose face the pad is cleaning (``None``: none), from the move toward a
         stroke to the end of its lift-off.
 
-        With collision solids, the pad's contact law acts on that face (and on a face the pad is
-        still pressed on, until it leaves it: :class:`sim.pad_contact.PadContactLaw`), and the pad and
-        the boom tip get no MuJoCo contacts with those panels' solids; every other solid they touch
-        is a collision. Without solids this only records the face.
+        With collision solids, the pad's contact law acts on that face (and on those cleaned just
+        before, until the pad is clear of them: :mod:`sim.exemption`), and the pad and the boom tip
+        get no MuJoCo contacts with those panels' solids; every other solid they touch is a
+        collision. Without solids this only records the face.
         """
-        self.law.set_faces(k)
-        if self.solids is None:
-            return
-        cleaning = self.law.faces_in_use()
-        aff = self.model.geom_conaffinity
-        for i, geoms in self.panel_geoms.items():
-            for g in geoms:
-                aff[g] = cg.cleaning_affinity(i in cleaning)
+        self.exemption.select(k, self.time)
 
     @property
     def cleaning_face(self) -> int | None:
         """The panel named by :meth:`set_cleaning_face`."""
-        return self.law.selected
+        return self.exemption.selected
 
-    def _face_released(self, k: int) -> None:
-        """The pad left face ``k`` it was kept on after its stroke: its solid is solid for the pad again."""
-        for g in self.panel_geoms.get(k, ()):
-            self.model.geom_conaffinity[g] = cg.SOLID_AFFINITY
+    def _orient_pad(self) -> None:
+        """The self-aligning wrist's hold of the pad box (:class:`sim.collision_geometry.PadOrienter`):
+        flat on the face it is seated on; once it leaves it, still facing that face (as seen from the
+        site) while the boom moves away, and square to the boom again once the boom is stowed."""
+        self._orient_steps = 0
+        seat = self.law.contact_panel
+        if seat < 0 and self._pad_face >= 0:
+            y, p, e = self._qpos[self._servo_q_index].tolist()
+            if abs(y) < PAD_SQUARE_TOL and abs(p) < PAD_SQUARE_TOL and e < self.q_lo[2] + PAD_SQUARE_TOL:
+                self._pad_face = -1
+                self.pad_orienter.square()
+                return
+            seat = self._pad_face
+        if seat >= 0:
+            f = self.law.faces[seat]
+            self._pad_face = seat
+            self.pad_orienter.hold(self._pad_xmat, f[3:6], f[6:9], f[9:12])
 
     def _ancestor_chain(self, body: int) -> list[int]:
         chain = []
@@ -520,15 +543,21 @@ class Plant:
             if n is None:
                 n = self._steps_of[duration] = max(1, int(round(duration / dt)))
         m, d, qpos, ext_adr, mj_step = self.model, self.data, self._qpos, self._ext_adr, self._mj_step
-        contact, scan = self.law.apply, self.collisions.scan
+        contact, scan, law, exemption = self.law.apply, self.collisions.scan, self.law, self.exemption
         for _ in range(n):
             if not abs(float(qpos[ext_adr]) - self._ext_mass) < 1e-4:  # update_boom_mass's own test
                 self.update_boom_mass()
             self._integrate_refs(dt)  # (writes the controls)
             contact()
+            self._orient_steps += 1
+            seat = law.contact_panel
+            if (seat >= 0 and seat != self._pad_face) or self._orient_steps >= PAD_ORIENT_EVERY:
+                self._orient_pad()
             mj_step(m, d)
             self.time += dt
             scan(m, d, self.time)
+            if exemption.pending:
+                exemption.step(self.time)
         if not math.isfinite(sum(qpos.tolist())):  # a nan or inf anywhere makes the sum non-finite
             raise PlantError(f"the plant state became non-finite at t = {self.time:.3f} s")
 
@@ -587,6 +616,12 @@ class Plant:
         f = self.data.sensordata[self.sensor_adr : self.sensor_adr + 3]
         rot = self.data.site_xmat[self._wrist_site].reshape(3, 3)
         return rot @ f
+
+    def wrist_force_norm(self) -> float:
+        """Magnitude of the force the tip exerts on the pad (the wrist sensor, noise-free) [N]."""
+        a = self.sensor_adr
+        fx, fy, fz = self._sensordata[a : a + 3].tolist()
+        return math.sqrt(fx * fx + fy * fy + fz * fz)
 
     def wrist_force_xyz(self) -> tuple[float, float, float]:
         """:meth:`wrist_force_world` as three floats [N] (no array: read at every control tick)."""

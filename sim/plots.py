@@ -21,12 +21,10 @@ def _spans(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
     return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)]
 
 
-def force_plot(log: dict, path: str | Path, max_points: int = 200_000) -> None:
-    """Measured/true/desired force and commanded normal velocity against time, phases shaded.
-
-    Only the time span around contact (approach to lift-off) is shown when
-    the mission also drives, so the strokes stay readable.
-    """
+def force_plot(log: dict, path: str | Path, max_points: int = 200_000, collisions=()) -> None:
+    """Measured/true/desired force and commanded normal velocity against time, phases shaded;
+    collisions (``metrics["collisions"]``) as red bands over their duration, each labelled with the
+    rover part and the solid it touched."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -50,6 +48,23 @@ def force_plot(log: dict, path: str | Path, max_points: int = 200_000) -> None:
         ax2.plot(t[sl], 1000.0 * np.asarray(log["vn_cmd"])[sl], lw=0.8, color="tab:purple")
     for name, colour in PHASE_COLOURS.items():
         ax1.axvspan(np.nan, np.nan, color=colour, alpha=0.3, label=name)
+    for k, c in enumerate(collisions):
+        t0, t1 = float(c["t"]), float(c["t"]) + max(float(c.get("duration", 0.0)), 0.05)
+        for ax in (ax1, ax2):
+            label = "collision" if (k == 0 and ax is ax1) else None
+            ax.axvspan(t0, t1, color="tab:red", alpha=0.35, lw=0, label=label)
+        ax1.annotate(
+            f"{c['part']} / {c['solid']}",
+            (t0, 1.0),
+            xycoords=("data", "axes fraction"),
+            rotation=90,
+            va="top",
+            ha="right",
+            fontsize=7,
+            color="tab:red",
+        )
+    if collisions:
+        ax1.set_title(f"{len(collisions)} collision(s)", color="tab:red", fontsize=10)
     ax1.set_ylabel("normal force [N]")
     ax1.legend(loc="upper right", fontsize=8, ncol=2)
     ax2.set_ylabel("commanded $v_n$ [mm/s]")

@@ -25,6 +25,12 @@ Then the boom stows and the next leg starts. Safety: a measured force above
 missing force reading holds, and after :data:`FORCE_STALE` retracts; the base
 stability margin (deflected-boom model of :mod:`wbc.deflection` with the
 measured force) below ``robot.stability_margin`` stops pushing and retracts.
+Boom moves come from :func:`sim.boom_route.boom_route` (a stroke without a clear
+move to it is skipped); a push felt during a move stops it, frees the pad along
+the face normal and re-zeroes the wrist sensor (:mod:`sim.force_guard`); the
+rover drives only with the boom stowed on the encoders, and a stow that cannot
+finish ends the mission where it stands (:mod:`sim.stow_guard`). The plant's
+collision episodes (:mod:`sim.collisions`) are events and metrics.
 
 The controller sees only :class:`sim.sensors.Readings`; the plant's true
 state goes only into the log and the metrics.
@@ -51,13 +57,17 @@ from control.stroke import Stroke
 from control.stroke_controller import StrokeController
 from control.tangential import TangentialGains
 from planner import timing
-from planner.boompath import boom_waypoints
 from planner.coverage import coverage_areas
+from planner.solids import site_solids
+from sim import force_guard
+from sim.boom_route import boom_route, stow_route
+from sim.force_guard import PAD_MASS, BumpDetector, ForceZero, bump_threshold, free_the_pad
 from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
 from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, inverse_jacobian
 from sim.perturb import PlantPerturbation
 from sim.plant import Plant, PlantConfig
 from sim.sensors import Readings, SensorSuite
+from sim.stow_guard import STOW_ATTEMPTS, boom_stowed, stow_error
 from wbc.controller import SensedState, WholeBodyController
 from wbc.deflection import deflect, deflected_margin_force, deflected_q
 from wbc.kinematics import forward, inverse
@@ -94,10 +104,8 @@ HOLD_GAIN = 1.0
 #: extra approach distance beyond the standoff before giving up [m]
 APPROACH_EXTRA = 0.25
 MAX_RETRIES = 3
-#: the pad's mass the controller compensates in the wrist readings in free air (datasheet) [kg]
-PAD_MASS = 0.02
-#: fresh readings in a row above the threshold that make a collision during a free-air move
-BUMP_SAMPLES = 3
+#: a boom move stopped by a push is tried again (after the pad was freed) this many times in all
+MOVE_ATTEMPTS = 2
 #: in-air alignment before each approach (vision, see :meth:`MissionRunner._align`): the pad's mean
 #: position over one bending period must be this close to the standoff point along the face normal ...
 ALIGN_NORMAL_TOL = 0.02  # [m]
@@ -119,7 +127,8 @@ class SimulationError(LunarsweepError):
 
 
 class MissionAbort(Exception):
-    """Internal: stop the mission (tip-over)."""
+    """Internal: stop the mission where it stands (tip-over, a stow that cannot finish); the message is
+    the reason."""
 
 
 def _plan_robot_mission(plan: dict, scenario) -> tuple[RobotParams, MissionParams]:
@@ -162,7 +171,13 @@ class MissionRunner:
         self.strokes = {s["id"]: s for s in plan.get("strokes", [])}
         start = scenario.site.start
         self.plant = Plant(
-            self.robot, scenario.panels, self.gravity, self.pert, config or PlantConfig(), base_pose=start
+            self.robot,
+            scenario.panels,
+            self.gravity,
+            self.pert,
+            config or PlantConfig(),
+            base_pose=start,
+            solids=site_solids(scenario),
         )
         self.sensors = SensorSuite(self.plant, self.mission.tangential_rate, seed)
         self.sag = SagModel(self.robot, self.gravity)  # nominal: what the controller assumes
@@ -211,6 +226,22 @@ class MissionRunner:
             )
         }
         self.readings: Readings = self.sensors.read(0.0)
+        #: the executive's zero of the wrist sensor (re-taken in free air after a stopped move)
+        self.zero = ForceZero()
+        self._bump_thr = bump_threshold(self.mission.force, self.robot.force_noise)
+        self._weight_z = -PAD_MASS * self.gravity  # what the sensor reads of the pad's weight (along z) [N]
+        #: outward normal of the face of the stroke under way (the pad axis once seated), else None
+        self.face_normal: np.ndarray | None = None
+        #: that of the last stroke's face (a push after a stroke is most likely from it)
+        self.last_face_normal: np.ndarray | None = None
+        #: why the mission ended early (``None``: it did not)
+        self.aborted: str | None = None
+        #: largest true wrist force over the mission and per phase [N]; smallest sampled wheel load per phase
+        self.max_wrist_force = 0.0
+        self.max_wrist_by_phase: dict[str, float] = {}
+        self.min_wheel_by_phase: dict[str, float] = {}
+        #: (collision, its event, the stroke's copy of the event) in order
+        self._collision_events: list = []
         self.executed_strokes: list[dict] = []
         self.executed_drives: list[dict] = []
         self.planned_time = 0.0
@@ -250,7 +281,16 @@ class MissionRunner:
         self.t = t = self.t + self.dt
         self.tick = tick = self.tick + 1
         r = self.sensors.read(t)
+        if self.zero.active:
+            r = self.zero.correct(r, self._pad_axis(r))
         self.readings = r
+        f_wrist = p.wrist_force_norm()
+        if f_wrist > self.max_wrist_force:
+            self.max_wrist_force = f_wrist
+        if f_wrist > self.max_wrist_by_phase.get(phase, -1.0):
+            self.max_wrist_by_phase[phase] = f_wrist
+        if p.collisions.new:
+            self._collided(phase)
         f_true = p.contact_normal_force
         if f_true > self.max_force:
             self.max_force = f_true
@@ -271,6 +311,8 @@ class MissionRunner:
             loads = wl.tolist()
             lo = min(loads) if not math.isnan(sum(loads)) else math.nan  # = float(wl.min()), cheaper
             self.min_wheel = min(self.min_wheel, lo)
+            if not lo >= self.min_wheel_by_phase.get(phase, math.inf):
+                self.min_wheel_by_phase[phase] = lo
             tilt = p.base_tilt()
             L = self.log
             L["t"].append(t)
@@ -289,9 +331,33 @@ class MissionRunner:
         if tilt > p.config.tilt_tipped and not self.tipped:
             self.tipped = True
             self._event("tipped", f"base tilt {math.degrees(tilt):.1f} deg")
-            raise MissionAbort
+            raise MissionAbort("the rover tipped over")
         return r
 
+    def step_boom(self, phase: str, qdot) -> Readings:
+        """One control tick with the base still and the boom servos at ``qdot`` [rad/s, rad/s, m/s]."""
+        return self._step(phase, 0.0, 0.0, qdot)
+
+    def event(self, name: str, detail: str = "") -> None:
+        """Log an event of the mission (and of the stroke under way)."""
+        self._event(name, detail)
+
+    def _pad_axis(self, r: Readings) -> np.ndarray:
+        """The pad axis the normal reading is taken along: the stroke's face normal, else the boom axis
+        reversed (encoders)."""
+        if self.face_normal is not None:
+            return self.face_normal
+        psi, th = float(r.base[2]) + float(r.q[0]), float(r.q[1])
+        return -np.array([math.cos(psi) * math.cos(th), math.sin(psi) * math.cos(th), math.sin(th)])
+
+    def _collided(self, phase: str) -> None:
+        """Label the plant's new collision episodes with the stroke and phase, and log them."""
+        for c in self.plant.collisions.take_new():
+            c.stroke = self.cur.id if self.cur else None
+            c.phase = phase
+            self._event("collision", c.describe())
+            stroke_ev = self.cur.events[-1] if self.cur is not None else None
+            self._collision_events.append((c, self.events[-1], stroke_ev))
     def _mark_coverage(self, p: Plant) -> None:
         k = p.contact_panel
         (cx, cy, cz), (ux, uy, uz), (vx, vy, vz) = self._panel_axes[k]
@@ -318,34 +384,27 @@ class MissionRunner:
 
     # --------------------------------------------------------------- motions
     def _bump_detector(self) -> Callable[[Readings], float | None]:
-        """A fresh free-air collision detector: fed each tick's readings, it returns the force [N]
-        once :data:`BUMP_SAMPLES` fresh readings in a row were above the threshold, else ``None``.
+        """A fresh free-air push detector (:class:`sim.force_guard.BumpDetector`): the 3-axis wrist
+        reading (zeroed) minus the pad's own weight (:data:`sim.force_guard.PAD_MASS`, the payload
+        compensation of a wrist sensor: on Earth the pad's 0.2 N would otherwise read as a push once
+        the boom points up) above ``max(0.3 F_d, 6 σ, 0.2 N)``."""
+        return BumpDetector(self._bump_thr, self._weight_z)
 
-        The force is the 3-axis wrist reading minus the pad's own weight (:data:`PAD_MASS`, the
-        payload compensation of a wrist sensor: on Earth the pad's 0.2 N would otherwise read as a
-        push once the boom points up); the threshold ``max(0.3 F_d, 6 σ, 0.2 N)``.
-        """
-        thr = max(0.3 * self.mission.force, 6.0 * self.robot.force_noise, 0.2)
-        weight_z = -PAD_MASS * self.gravity  # what the sensor reads of the pad's weight (along z) [N]
-        count = [0, -math.inf]
-
-        def bumped(r: Readings) -> float | None:
-            w = r.wrist_force
-            if w is None or r.t == count[1]:
-                return None
-            count[1] = r.t
-            f = math.sqrt(float(w[0]) ** 2 + float(w[1]) ** 2 + (float(w[2]) - weight_z) ** 2)
-            count[0] = count[0] + 1 if f > thr else 0
-            return f if count[0] >= BUMP_SAMPLES else None
-
-        return bumped
+    def _free_the_pad(self, phase: str) -> bool:
+        """After a stopped move: back off along the face normal, re-zero in free air
+        (:func:`sim.force_guard.free_the_pad`)."""
+        hint = self.face_normal if self.face_normal is not None else self.last_face_normal
+        return free_the_pad(self, phase, self.zero, self.ctrl_robot, self._bump_thr, self._weight_z, hint)
 
     def _joint_move(self, phase: str, q_target: np.ndarray) -> bool:
-        """Coordinated joint move; stops and backs off if the force sensor feels a collision.
+        """Coordinated joint move; a push felt on the way stops it, and the pad is freed along the face
+        normal and the sensor re-zeroed (:meth:`_free_the_pad`).
 
         Returns:
-            False when the move was stopped by a collision.
+            False when the move was stopped by a push.
         """
+        if not self._free_before_move(phase):
+            return False
         r = self.readings
         # ramps of one bending period at the start and at the target extension (no residual ringing)
         ta = timing.move_ramp_time(self.robot, float(r.q[2]))
@@ -357,11 +416,8 @@ class MissionRunner:
             rate = mv.rate(self.t)
             f = bumped(self.readings)
             if f is not None:
-                self._event("collision", f"force {f:.2f} N during {phase}: move stopped, backing off")
-                for _ in range(int(0.5 / self.dt)):
-                    self._step(phase, 0.0, 0.0, -rate)
-                for _ in range(int(0.5 / self.dt)):
-                    self._step(phase, 0.0, 0.0, np.zeros(3))
+                self._event("bump", f"force {f:.2f} N during {phase}: move stopped, freeing the pad")
+                self._free_the_pad(phase)
                 return False
             if self.wbc is not None:
                 res = self._wbc_step(BoomRateTask(rate), force_world=np.zeros(3))
@@ -382,13 +438,20 @@ class MissionRunner:
             self._step(phase, 0.0, 0.0, np.clip(5.0 * e, -self.rates, self.rates))
         return True
 
+    def _free_before_move(self, phase: str) -> bool:
+        """A push that persists before a boom move starts (the pad left resting on a face after a
+        lift-off, a sensor offset) is resolved first (:meth:`_free_the_pad`); False when it could not be."""
+        p = force_guard.contact_push(self.readings, self._weight_z)
+        if p is None or float(np.linalg.norm(p)) <= self._bump_thr:
+            return True
+        self._event("bump", f"force {float(np.linalg.norm(p)):.2f} N before the {phase}: freeing the pad")
+        return self._free_the_pad(phase)
+
     def _move_around(self, phase: str, q_target: np.ndarray, waypoints=None) -> bool:
-        """Joint moves to ``q_target`` that keep the pad off the faces it is not meant to touch:
-        straight, or by the yaw detour of :func:`planner.boompath.boom_waypoints` (given as
-        ``waypoints``, or found here from the encoders and odometry)."""
+        """Joint moves to ``q_target`` along ``waypoints`` (a clear route of
+        :func:`sim.boom_route.boom_route`, ``q_target`` last; ``None``: the direct line)."""
         if waypoints is None:
-            waypoints = boom_waypoints(self.readings.base, self.readings.q, q_target, self.scenario.panels,
-                                       self.robot)
+            waypoints = [np.asarray(q_target, dtype=float)]
         y0, y1 = float(self.readings.q[0]), float(q_target[0])
         aside = [float(w[0]) for w in waypoints[:-1] if abs(w[0] - y0) > 1e-9 and abs(w[0] - y1) > 1e-9]
         if aside:
@@ -409,6 +472,10 @@ class MissionRunner:
         t_end = self.t + 3.0 * t_plan + 30.0
         self.progress(f"drive {leg.get('from')} -> {leg.get('to')} ({float(leg.get('length', 0.0)):.1f} m)")
         while True:
+            if not boom_stowed(self.readings.q, self.robot):
+                self._step("drive", 0.0, 0.0, np.zeros(3))
+                where = stow_error(self.readings.q, self.robot)
+                raise MissionAbort(f"the boom left its stowed pose while driving ({where})")
             v, w, done = follower.command(self.readings.base)
             if done:
                 break
@@ -456,7 +523,8 @@ class MissionRunner:
             r = self._step("align", 0.0, 0.0, hold)
             f = bumped(r)
             if f is not None:
-                self._event("collision", f"force {f:.2f} N while aligning")
+                self._event("bump", f"force {f:.2f} N while aligning: freeing the pad")
+                self._free_the_pad("align")
                 return "collision"
             if r.tip_fresh and r.tip is not None:
                 t_first = r.tip_time if t_first is None else t_first
@@ -607,10 +675,15 @@ class MissionRunner:
         n = frame.n
         q_pre = self._aim(stroke.start + timing.APPROACH_STANDOFF * n)
         phase = "deploy" if first else "move"
-        self._event(phase, f"to {np.round(q_pre, 4).tolist()}")
-        if not self._move_around(phase, q_pre) or not self._align(self._aim_point, q_pre, frame):
+        self.plant.set_cleaning_face(self.panel_index[panel.id])
+        self.face_normal = np.asarray(panel.normal, dtype=float)
+        reached = self._move_to_stroke(phase, q_pre)
+        if reached is None:
+            self._end_stroke(entry)
+            return
+        if not reached or not self._align(self._aim_point, q_pre, frame):
             self._event("abandon", "the boom met an obstacle on its way to the stroke")
-            self.executed_strokes.append(entry)
+            self._end_stroke(entry)
             return
         ctrl = StrokeController(
             stroke, self.mission, self.phase_config, gains=self.tangential_gains, t0=self.t
@@ -705,7 +778,31 @@ class MissionRunner:
             if scale < 1.0:  # anti-windup (an unclipped command was achieved as sent)
                 ctrl.take_achieved(v_task * scale)
         self.sweep_segments.extend(ctrl.sweep_segments)
+        self._end_stroke(entry)
+
+    def _move_to_stroke(self, phase: str, q_pre: np.ndarray) -> bool | None:
+        """Boom move to a stroke's standoff by a clear route (:func:`sim.boom_route.boom_route`), tried
+        again from where it stopped after a push (:data:`MOVE_ATTEMPTS` in all).
+
+        Returns:
+            True when there, False when pushes stopped every attempt, ``None`` when no clear route
+            exists (the stroke is skipped, the boom has not moved).
+        """
+        for attempt in range(MOVE_ATTEMPTS):
+            route = boom_route(self.readings.base, self.readings.q, q_pre, self.scenario, self.robot)
+            if route is None:
+                self._event("skip", "no clear boom move to the stroke: skipped")
+                return None
+            self._event(phase, f"to {np.round(q_pre, 4).tolist()}" + (" (again)" if attempt else ""))
+            if self._move_around(phase, q_pre, route):
+                return True
+        return False
+
+    def _end_stroke(self, entry: dict) -> None:
+        """The stroke is over (done, abandoned or skipped): its face is no longer the one being cleaned."""
         self.executed_strokes.append(entry)
+        self.plant.set_cleaning_face(None)
+        self.last_face_normal, self.face_normal = self.face_normal, None
 
     def _wbc_step(self, task: Task, force_world: np.ndarray):
         """One whole-body QP from the sensed values (odometry, encoders, measured force)."""
@@ -783,15 +880,13 @@ class MissionRunner:
         budget = math.inf if self.max_strokes is None else int(self.max_strokes)
         done_strokes = 0
         r = self.robot
-        stow = timing.stow_q(r)
         try:
             for si, stance in enumerate(stances):
                 if done_strokes >= budget:
                     break
                 leg = by_to.get(stance["id"])
                 if leg is not None:
-                    self._drive(leg)
-                    self.executed_drives.append(leg)
+                    self._drive_stowed(leg)
                 self._aim_bias = np.zeros(3)
                 ids = [s for s in stance.get("strokes", []) if s in self.strokes]
                 ids = ids[: max(0, int(min(budget - done_strokes, len(ids))))]
@@ -807,17 +902,40 @@ class MissionRunner:
                     done_strokes += 1
                 self.cur = None
                 self.stroke_index = -1
-                self._event("stow", "retract the extension, then yaw and pitch")
-                legs = timing.stow_waypoints(self.readings.q, r, self.readings.base, self.scenario.panels)
-                self._move_around("stow", stow, legs)
                 self._account(todo, stance["pose"])
+                self._stow()
             last = next((d for d in drives if d.get("to") == "start"), None)
             if last is not None and self.max_strokes is None:
-                self._drive(last)
-                self.executed_drives.append(last)
-        except MissionAbort:
-            self.progress(f"mission aborted at t = {self.t:.1f} s: the rover tipped over")
+                self._drive_stowed(last)
+        except MissionAbort as exc:
+            self.aborted = str(exc)
+            self._event("mission_ended", f"{exc}: the mission ends where the rover stands")
+            self.progress(f"mission ended at t = {self.t:.1f} s: {exc}")
         self.planned_time += sum(float(d.get("length", 0.0)) for d in self.executed_drives) / r.max_speed
+
+    def _stow(self) -> None:
+        """Stow the boom (retract, then yaw and pitch, :func:`sim.boom_route.stow_route`), tried again
+        after a stop (the pad freed, the sensor re-zeroed) up to :data:`sim.stow_guard.STOW_ATTEMPTS`
+        times; still not stowed on the encoders: :class:`MissionAbort` (never a drive)."""
+        stow = timing.stow_q(self.robot)
+        for attempt in range(STOW_ATTEMPTS):
+            legs, clear = stow_route(self.readings.base, self.readings.q, self.scenario, self.robot)
+            note = "" if clear else " (no clear route found: straight)"
+            again = " (again)" if attempt else ""
+            self._event("stow", f"retract the extension, then yaw and pitch{note}{again}")
+            if self._move_around("stow", stow, legs) and boom_stowed(self.readings.q, self.robot):
+                return
+        raise MissionAbort(f"the stow did not finish after {STOW_ATTEMPTS} tries "
+                           f"({stow_error(self.readings.q, self.robot)})")
+
+    def _drive_stowed(self, leg: dict) -> None:
+        """Drive a leg, only with the boom stowed on the encoders (stowing it first if it is not)."""
+        if not boom_stowed(self.readings.q, self.robot):
+            where = stow_error(self.readings.q, self.robot)
+            self._event("interlock", f"boom not stowed before the drive ({where})")
+            self._stow()
+        self._drive(leg)
+        self.executed_drives.append(leg)
 
     def _account(self, strokes: list[dict], pose: dict) -> None:
         """Add the planner's time model of these strokes (one stance at ``pose``, the plan's
@@ -866,7 +984,7 @@ class MissionRunner:
             "coverage_per_face": {
                 p.id: f for p, f in zip(self.scenario.panels, self.raster.fractions(), strict=True)
             },
-            "min_wheel_load": self.min_wheel if math.isfinite(self.min_wheel) else None,
+            "min_wheel_load": self._min_wheel_load(),
             "tipped": self.tipped,
             "mission_time": self.t,
             "mission_time_planned": self.planned_time,
@@ -890,7 +1008,32 @@ class MissionRunner:
                 "applied": self._applied_scale,
             },
         }
+        out.update(self._safety_metrics())
         return out
+
+    def _min_wheel_load(self) -> float | None:
+        """The smallest sampled wheel load [N], or 0 when a wheel left the ground in some physics step
+        (the plant's contact scan sees every step; the loads are sampled at the log rate)."""
+        if self.plant.collisions.wheel_off_steps:
+            return 0.0
+        return self.min_wheel if math.isfinite(self.min_wheel) else None
+
+    def _safety_metrics(self) -> dict:
+        """The collisions, the wrist force and wheel loads per phase, the forced end (``aborted``)."""
+        for c, ev, stroke_ev in self._collision_events:  # the events with the episodes' final figures
+            for e in (ev, stroke_ev):
+                if e is not None:
+                    e["detail"] = c.describe()
+        cols = [c.to_dict() for c in self.plant.collisions.episodes]
+        return {
+            "collisions": cols,
+            "collision_count": len(cols),
+            "max_wrist_force": self.max_wrist_force,
+            "max_wrist_force_by_phase": dict(sorted(self.max_wrist_by_phase.items())),
+            "min_wheel_load_by_phase": dict(sorted(self.min_wheel_by_phase.items())),
+            "wheel_off_steps": self.plant.collisions.wheel_off_steps,
+            "aborted": self.aborted,
+        }
 
     def log_arrays(self) -> dict[str, np.ndarray]:
         L = self.log
@@ -1037,7 +1180,7 @@ def write_outputs(runner: MissionRunner, metrics: dict, outdir: str) -> None:
     arrays = runner.log_arrays()
     np.savez_compressed(out / "log.npz", **arrays)
     _write_json(out / "metrics.json", metrics)
-    force_plot(arrays, out / "force.png")
+    force_plot(arrays, out / "force.png", collisions=metrics.get("collisions") or ())
     coverage_plot(runner.raster, runner.scenario.panels, out / "coverage.png")
 
 

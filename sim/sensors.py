@@ -2,8 +2,9 @@ r"""What the controller is allowed to see of the plant.
 
 * **Force** (:class:`ForceSensor`): the wrist sensor's compressive force along
   the pad axis, sampled at every control tick (``mission.admittance_rate``,
-  500 Hz by default), plus Gaussian noise ``robot.force_noise`` [N]. During a
-  perturbation's force dropout it delivers nothing (``None``).
+  500 Hz by default), plus Gaussian noise ``robot.force_noise`` [N] and a
+  perturbation's offset (``force_bias``). During a perturbation's force
+  dropout it delivers nothing (``None``).
 * **Vision** (:class:`VisionSensor`): the pad position estimate, one frame
   every ``1/mission.tangential_rate`` seconds, captured at the frame time,
   delivered ``robot.vision_latency`` later, with isotropic Gaussian noise
@@ -71,6 +72,8 @@ class ForceSensor:
         self.pert = perturbation
         self.last_time = -math.inf
         self._dropouts = bool(perturbation.force_dropouts)  # (frozen: the check is skipped without any)
+        self._bias = tuple(perturbation.force_bias) if any(perturbation.force_bias) else None
+        self._bias_from = float(perturbation.force_bias_from)
         # standard normals drawn in blocks: the same stream as one ``standard_normal(3)`` per reading
         self._buf: list[float] = []
         self._k = 0
@@ -91,6 +94,9 @@ class ForceSensor:
             return None, t - self.last_time, None
         self.last_time = t
         ex, ey, ez = self._noise3()
+        if self._bias is not None and t >= self._bias_from:  # a sensor offset (the reading's sign)
+            bx, by, bz = self._bias
+            ex, ey, ez = ex + bx, ey + by, ez + bz
         wx, wy, wz, fn, nx, ny, nz = plant.wrist_readout()
         f3 = np.array([ex - wx, ey - wy, ez - wz])
         return fn + (ex * nx + ey * ny + ez * nz), 0.0, f3

@@ -23,6 +23,7 @@ from planner.plan import plan_scenario
 from planner.scenario import load_scenario, rover_footprint
 from sim.perturb import PlantPerturbation
 from sim.runner import simulate_plan
+from sim.verdict import collision_failures, safety_failures
 
 HERE = Path(__file__).resolve().parent
 SCENARIOS = {
@@ -85,12 +86,27 @@ def test_coverage_at_least_99_percent_of_the_plan(mission, request):
 def test_force_never_above_the_limit(mission):
     _, sc, _, m, _ = mission
     assert m["max_force"] < sc.mission.force_limit
+    assert m["max_wrist_force"] < sc.mission.force_limit  # the wrist, every tick of every phase
 
 
 def test_no_wheel_load_reaches_zero(mission):
     _, _, _, m, _ = mission
     assert not m["tipped"]
-    assert m["min_wheel_load"] > 0.0
+    assert m["min_wheel_load"] > 0.0 and m["wheel_off_steps"] == 0
+    assert "drive" in m["min_wheel_load_by_phase"]  # driving is watched too
+
+
+def test_nothing_but_the_pad_on_its_face_is_touched(mission):
+    """The collision criterion (sim.verdict.collision_failures): no contact of the chassis, a wheel, the
+    boom or the pad with any solid or the ground, but the pad on the face it cleans."""
+    _, _, _, m, _ = mission
+    assert collision_failures(m) == []
+
+
+def test_the_safety_verdict_passes(mission):
+    """Every safety criterion of sim.verdict, the one the campaigns apply, in every phase."""
+    _, sc, _, m, _ = mission
+    assert safety_failures(m, sc.mission.force_limit) == []
 
 
 def test_rms_force_error_per_stroke_at_most_0_15_N(mission, request):
@@ -172,6 +188,7 @@ def test_robust_to_wrong_stiffness_and_force_dropouts(name, case, request):
     # the safety half of the requirement ...
     assert not m["tipped"] and m["min_wheel_load"] > 0.0
     assert m["max_force"] < sc.mission.force_limit
+    assert safety_failures(m, sc.mission.force_limit) == []
     # ... and "still finish"
     if (name, case) in ROBUST_GAPS:
         request.applymarker(pytest.mark.xfail(strict=True, reason=ROBUST_GAPS[(name, case)]))

@@ -42,6 +42,9 @@ def standin_run(plan, scenario, *, seed, perturbation, max_strokes=None, outdir=
         "min_wheel_load": 60.0 - 10 * ky,
         "min_stability_margin": 0.3 - 0.1 * ky if plan["standin"].get("margin", True) else None,
         "tipped": False,
+        "max_wrist_force": 2.5,
+        "collision_count": 0,
+        "aborted": None,
         "mission_time": 100.0 + 10.0 * rng.random(),
         "sim_seconds": 100.0,
         "wall_seconds": time.perf_counter(),  # differs between reruns: must not leak into results

@@ -307,12 +307,27 @@ def test_records_file_tolerates_a_torn_last_line(tmp_path):
 
 
 def test_judge_applies_the_success_criteria_at_their_boundaries():
-    ok = {"tipped": False, "max_force": 10.0, "coverage_achieved": 0.99, "coverage_planned": 1.0}
+    ok = {
+        "tipped": False,
+        "max_force": 10.0,
+        "max_wrist_force": 10.0,
+        "min_wheel_load": 1e-9,
+        "collision_count": 0,
+        "aborted": None,
+        "coverage_achieved": 0.99,
+        "coverage_planned": 1.0,
+    }
     assert cp.judge(ok, 10.0) == (True, [])
     assert cp.judge(ok | {"max_force": 10.0001}, 10.0) == (False, ["force_over_limit"])
+    assert cp.judge(ok | {"max_wrist_force": 10.0001}, 10.0) == (False, ["wrist_force_over_limit"])
+    assert cp.judge(ok | {"min_wheel_load": 0.0}, 10.0) == (False, ["wheel_load_zero"])
+    assert cp.judge(ok | {"collision_count": 1}, 10.0) == (False, ["collision"])
+    assert cp.judge(ok | {"aborted": "the stow did not finish"}, 10.0) == (False, ["aborted"])
     assert cp.judge(ok | {"coverage_achieved": 0.9899}, 10.0) == (False, ["coverage_short"])
     assert cp.judge(ok | {"tipped": True}, 10.0) == (False, ["tipped"])
     assert cp.judge(ok | {"max_force": None}, 10.0) == (False, ["missing_metric"])
+    for key in ("max_wrist_force", "min_wheel_load", "collision_count", "coverage_planned"):
+        assert cp.judge({k: v for k, v in ok.items() if k != key}, 10.0) == (False, ["missing_metric"]), key
     assert cp.judge(None, 10.0) == (False, ["error"])
 
 
@@ -330,6 +345,9 @@ def test_summary_statistics_match_an_independent_computation():
             "min_wheel_load": 40.0,
             "min_stability_margin": float(0.2 * rng.random()),
             "tipped": bool(params["gravity"] < 1.612),
+            "max_wrist_force": 3.0,
+            "collision_count": 0,
+            "aborted": None,
             "mission_time": 100.0,
             "sim_seconds": 100.0,
         }

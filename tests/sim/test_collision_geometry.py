@@ -361,3 +361,45 @@ def test_every_solid_is_in_the_plant_where_the_spec_puts_it():
         assert gaps.max() < 1e-5  # (MuJoCo keeps mesh vertices in single precision)
         kinds.add(s.kind)
     assert kinds == {"panel", "keep_out"} and len(solids) > len(sc.panels) + 1
+
+
+def test_the_pad_box_laid_on_a_face_by_the_wrist_collides_where_it_lies():
+    """The self-aligning wrist lays the pad flat on a face and keeps that angle after it leaves it: the
+    box's world orientation is the face frame, and its contacts with solids around it match the oracle
+    for the box so turned (the pad body's bounding box follows the turn)."""
+    robot = RobotParams()
+    rng = np.random.default_rng(5)
+    tally: dict = {}
+    bad = []
+    for _ in range(30):
+        pose, q = _random_boom_case(rng, robot)
+        pivot, d, _, _ = boom_frame(pose, q, robot)
+        pad = pivot + q[2] * d
+        solids = random_solids(rng, [pad, pad + rng.uniform(-0.3, 0.3, 3)])
+        plant = Plant(robot, (), G, base_pose=pose, settle=0.0, solids=solids)
+        set_configuration(plant, pose, q)
+        # a face frame within 60 deg of facing the boom
+        n = -d + rng.uniform(-0.6, 0.6, 3)
+        n /= np.linalg.norm(n)
+        u = np.cross([0.0, 0.0, 1.0], n) if abs(n[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
+        u /= np.linalg.norm(u)
+        v = np.cross(n, u)
+        plant.pad_orienter.hold(plant.data.xmat[plant.body["pad"]], n, u, v)
+        mujoco.mj_forward(plant.model, plant.data)
+        g = plant.model.geom("pad").id
+        np.testing.assert_allclose(
+            plant.data.geom_xmat[g].reshape(3, 3), np.column_stack([n, u, v]), atol=1e-9
+        )
+        box = box_polytope(
+            pad, np.column_stack([n, u, v]), np.array([0.01, 0.5 * robot.pad_width, 0.5 * robot.pad_width])
+        )
+        seen = plant_contacts(plant)
+        for k, s in enumerate(solids):
+            gap = separation(box, Polytope(s.vertices, s.faces))
+            if abs(gap) < AMBIGUOUS:
+                continue
+            tally.setdefault("pad", [0, 0])[0 if gap < 0 else 1] += 1
+            if (("pad", f"solid{k}") in seen) != (gap < 0):
+                bad.append(f"pad / {s.name}: oracle gap {1000 * gap:+.1f} mm, q {np.round(q, 3).tolist()}")
+    assert not bad, "\n".join(bad)
+    assert min(tally["pad"]) >= 5, tally

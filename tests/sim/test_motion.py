@@ -78,8 +78,8 @@ def test_ramps_of_one_period_leave_the_mode_at_rest(dq):
 
 
 def test_the_benchtop_mission_never_touches_the_board_outside_its_stroke(tmp_path):
-    """Deploy and stow go around the board's lower edge (planner.boompath): no collision stop, no
-    pad inside the board from its edge, and the plan's time includes the detours."""
+    """Deploy and stow go around the board's lower edge (planner.boompath): no push stops a move, no
+    pad inside the board from its edge, no collision, and the plan's time includes the detours."""
     from planner.plan import plan_scenario
     from planner.scenario import load_scenario
     from sim.runner import simulate_plan
@@ -89,8 +89,8 @@ def test_the_benchtop_mission_never_touches_the_board_outside_its_stroke(tmp_pat
     plan = plan_scenario(sc, seed=0)
     m = simulate_plan(plan, sc, seed=0)
     events = [e["event"] for e in m["events"]]
-    assert "collision" not in events and "detour" in events
-    assert m["pad_intrusions"] == 0
+    assert "bump" not in events and "collision" not in events and "detour" in events
+    assert m["pad_intrusions"] == 0 and m["collision_count"] == 0
     assert m["mission_time"] == pytest.approx(m["mission_time_planned"], rel=0.10)
 
 
@@ -108,12 +108,17 @@ def test_a_push_on_the_pad_stops_a_boom_move_but_its_own_weight_does_not():
     """Earth gravity, the boom pitching up to 1.2 rad: the pad's 0.2 N weight along the boom is
     compensated (no stop); a 1 N push on the pad halfway through stops the move and backs off."""
     r = _benchtop_runner()
-    q_up = np.array([0.6, 1.2, 0.3])  # turned aside: clear of the board
+    q_up = np.array([0.6, 1.2, 0.3])  # turned aside: clear of the board's face
+    # a move toward a stroke on the board (the runner names its face: the pad's corners may pass the
+    # board's stand 2 cm from the stowed pad; spec/scenario.md: the pad on its way to its face)
+    r.plant.set_cleaning_face(0)
+    r2_face = 0
     assert r._joint_move("move", q_up)
-    assert not any(e["event"] == "collision" for e in r.events)
+    assert not any(e["event"] == "bump" for e in r.events)
     assert np.allclose(r.readings.q, q_up, atol=1e-3)
 
     r2 = _benchtop_runner()
+    r2.plant.set_cleaning_face(r2_face)
     step = r2._step
 
     def pushed(phase, *a, **k):
@@ -123,6 +128,6 @@ def test_a_push_on_the_pad_stops_a_boom_move_but_its_own_weight_does_not():
 
     r2._step = pushed
     assert not r2._joint_move("move", q_up)
-    bumps = [e for e in r2.events if e["event"] == "collision"]
+    bumps = [e for e in r2.events if e["event"] == "bump"]
     assert len(bumps) == 1 and 2.0 < bumps[0]["t"] < 2.1
     assert r2.readings.q[1] < 1.0  # stopped short of the target
