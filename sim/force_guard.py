@@ -199,15 +199,18 @@ def free_the_pad(
     while travel < limit and extra < BACKOFF_MARGIN:
         r = ex.readings
         jac = boom_jacobian(float(r.base[2]), r.q)
-        qd = inverse_jacobian(jac) @ (BACKOFF_SPEED * n)
+        want = BACKOFF_SPEED * n
+        qd = inverse_jacobian(jac) @ want
+        # a joint at its limit keeps still; the others go on if they still move the pad away
+        qd[((r.q <= lo + 1e-4) & (qd < -1e-9)) | ((r.q >= hi - 1e-4) & (qd > 1e-9))] = 0.0
         scale = min(1.0, float(np.min(rates / np.maximum(np.abs(qd), 1e-12))))
         qd = qd * scale
-        at_limit = (r.q <= lo + 1e-4) & (qd < 0) | (r.q >= hi - 1e-4) & (qd > 0)
-        if np.any(at_limit):
+        along = float((jac @ qd) @ n)  # [m/s] away from the face
+        if along < 0.2 * BACKOFF_SPEED * min(scale, 1.0):
             ex.event("backoff", "the joint limits stop the back-off")
             break
         r = ex.step_boom(phase, qd)
-        travel += BACKOFF_SPEED * scale * ex.dt
+        travel += along * ex.dt
         p = contact_push(r, weight_z)
         if p is not None:
             f_now = float(np.linalg.norm(p))
@@ -217,7 +220,7 @@ def free_the_pad(
                 break
             released_for = released_for + ex.dt if f_now <= threshold else 0.0
         if released_for >= RELEASED_TIME:
-            extra += BACKOFF_SPEED * scale * ex.dt
+            extra += along * ex.dt
     for _ in range(int(round(ZERO_SETTLE / ex.dt))):
         ex.step_boom(phase, (0.0, 0.0, 0.0))
     residual = _mean_push(ex, phase, ZERO_WINDOW, weight_z)

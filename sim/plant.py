@@ -1,4 +1,4 @@
-r"""The MuJoCo plant: rover, compliant RRP boom, pad contact with stiction, panels.
+r"""The MuJoCo plant: rover, compliant RRP boom, pad contact with stiction, the site's solids.
 
 Built at run time from the resolved robot settings, the scenario's panels and
 the site gravity (possibly perturbed by :class:`sim.perturb.PlantPerturbation`).
@@ -29,25 +29,16 @@ Structure (site frame, ``z`` up; every body named):
   (zero-lag tracking of ramps). The servo side has armature (motor inertia).
 * Passive springs carry structural damping :attr:`PlantConfig.structural_damping`
   (fraction of critical for the boom's current inertia about the pivot).
-* Panels: thin boxes behind each face (visual; the pad contact is computed
-  here, see below). Ground: a plane.
-
-**Pad contact** (one point at the pad centre, ``ext`` from the pivot along the
-boom axis when the springs are at rest). The wrist is an ideal self-aligning
-wrist: while the boom axis is within ``wrist_alignment`` of a face's inward
-normal, the pad seats flat on that face, so the contact force is along the
-face normal and the sensor's pad axis is that normal. The normal force is the
-pad's own compliance, exactly ``k_ee`` (``pad_stiffness``) times the
-penetration plus a small material damping, never negative. Tangential
-friction is an elasto-plastic (reset-integrator) stiction law, because
-MuJoCo's contacts have a single friction coefficient: a pre-sliding
-("bristle") spring of stiffness :attr:`PlantConfig.shear_stiffness` anchored
-where the pad stuck; while ``|F_t| <= μ_s N`` the pad sticks; beyond it the
-pad slides with ``|F_t| = μ_d N`` against its velocity and the anchor is
-dragged along; it sticks again when the sliding speed falls below
-:attr:`PlantConfig.stick_speed`. ``μ_s > μ_d`` gives the break-away peak the
-paper saw at stroke start. The contact wrench is applied to the pad body with
-``xfrc_applied`` at every physics step.
+* Collision geometry (:mod:`sim.collision_geometry`, :mod:`sim.mjcf`): the site's solids
+  (:func:`planner.solids.site_solids`: panels with their structure and supports, tall keep-outs)
+  as convex meshes and the ground as a plane, against the chassis (the footprint box up to the
+  pivot), the wheels, the boom (the spec's capsule of ``boom_radius``: a pivot sphere, a cylinder
+  resized with the extension before every step, a tip capsule) and the pad box. Every MuJoCo contact
+  but a wheel on the ground is a collision episode (:mod:`sim.collisions`, :attr:`Plant.collisions`).
+* The pad on the face it cleans is not a MuJoCo contact but the pad's own contact law
+  (:mod:`sim.pad_contact`: the pad's compliance ``k_ee``, damping and elasto-plastic stiction): the
+  runner names that face (:meth:`Plant.set_cleaning_face`), and :mod:`sim.exemption` hands it back to
+  MuJoCo once the pad is clear of it. Without solids (``solids=None``) the law acts on every panel.
 
 Wheel loads are MuJoCo's contact normal forces of the four wheel spheres.
 """
@@ -67,6 +58,7 @@ from sim.mjcf import build_mjcf
 from sim.pad_contact import PadContactLaw
 from sim.perturb import PlantPerturbation
 from sim.plant_config import BASE_JOINTS, LINK_MASS, PAD_MASS, WHEEL_RADIUS, WHEELS, PlantConfig
+from sim.plant_readouts import PlantReadouts
 from wbc.params import RobotParams
 
 # re-exported: the plant's constants and its MJCF builder live in their own modules
@@ -107,7 +99,7 @@ def plant_robot(robot: RobotParams, pert: PlantPerturbation) -> RobotParams:
     )
 
 
-class Plant:
+class Plant(PlantReadouts):
     """The MuJoCo plant and its pad contact law.
 
     Args:
@@ -560,181 +552,3 @@ class Plant:
                 exemption.step(self.time)
         if not math.isfinite(sum(qpos.tolist())):  # a nan or inf anywhere makes the sum non-finite
             raise PlantError(f"the plant state became non-finite at t = {self.time:.3f} s")
-
-    # -------------------------------------------------------------- readings
-    def servo_q(self) -> np.ndarray:
-        """Servo-side boom joints ``[yaw, pitch, ext]`` (what the encoders read)."""
-        return self._qpos[self._servo_q_index]
-
-    def deflection(self) -> np.ndarray:
-        """Spring deflections ``(δ_yaw, δ_pitch)`` [rad]."""
-        q = self.data.qpos
-        return np.array([q[self.qadr["yaw_flex"]], q[self.qadr["pitch_flex"]]])
-
-    def base_pose(self) -> np.ndarray:
-        """Planar base pose ``(x, y, yaw)`` from the drive joints [m, m, rad]."""
-        return self._qpos[self._base_q_index]
-
-    def base_tilt(self) -> float:
-        """Angle between the base ``z`` axis and the vertical [rad]."""
-        zz = float(self._base_xmat[8])
-        return math.acos(min(1.0, max(-1.0, zz)))
-
-    def base_up_z(self) -> float:
-        """``z`` component of the base's ``z`` axis, ``cos`` of :meth:`base_tilt` [1] (cheaper). Above
-        :attr:`tilt_check_z` the tilt is certainly below ``config.tilt_tipped``."""
-        return float(self._base_xmat[8])
-
-    def pad_position(self) -> np.ndarray:
-        """True pad contact point (site frame) [m]."""
-        return self.data.xpos[self.body["pad"]].copy()
-
-    def pad_velocity_xyz(self) -> tuple[float, float, float]:
-        """Linear velocity of the pad body's origin, site frame [m/s] (as of the last forward pass).
-
-        What ``mj_objectVelocity(body, world frame)`` returns (its last three), by its own operations
-        (``mju_transformSpatial``: ``v = v_c - (x_pad - c_root) x w`` from ``cvel`` about the root's subtree
-        CoM; equal bit for bit, ``tests/sim/test_plant.py``) without the binding's per-call cost.
-        """
-        wx, wy, wz, vx, vy, vz = self._pad_cvel.tolist()
-        px, py, pz = self._pad_xpos.tolist()
-        ox, oy, oz = self._root_com.tolist()
-        dx, dy, dz = px - ox, py - oy, pz - oz
-        return vx - (dy * wz - dz * wy), vy - (dz * wx - dx * wz), vz - (dx * wy - dy * wx)
-
-    def pad_xyz(self) -> tuple[float, float, float]:
-        """:meth:`pad_position` as three floats (no array: read at the control rate)."""
-        x, y, z = self._pad_xpos.tolist()
-        return x, y, z
-
-    def pad_axis(self) -> np.ndarray:
-        """Unit boom axis at the pad (site frame)."""
-        return self.data.xmat[self.body["pad"]].reshape(3, 3)[:, 0].copy()
-
-    def wrist_force_world(self) -> np.ndarray:
-        """Force the tip exerts on the pad (MuJoCo ``force`` sensor), site frame [N]."""
-        f = self.data.sensordata[self.sensor_adr : self.sensor_adr + 3]
-        rot = self.data.site_xmat[self._wrist_site].reshape(3, 3)
-        return rot @ f
-
-    def wrist_force_norm(self) -> float:
-        """Magnitude of the force the tip exerts on the pad (the wrist sensor, noise-free) [N]."""
-        a = self.sensor_adr
-        fx, fy, fz = self._sensordata[a : a + 3].tolist()
-        return math.sqrt(fx * fx + fy * fy + fz * fz)
-
-    def wrist_force_xyz(self) -> tuple[float, float, float]:
-        """:meth:`wrist_force_world` as three floats [N] (no array: read at every control tick)."""
-        a = self.sensor_adr
-        f = self.data.sensordata
-        fx, fy, fz = float(f[a]), float(f[a + 1]), float(f[a + 2])
-        r = self.data.site_xmat[self._wrist_site].tolist()
-        return (
-            r[0] * fx + r[1] * fy + r[2] * fz,
-            r[3] * fx + r[4] * fy + r[5] * fz,
-            r[6] * fx + r[7] * fy + r[8] * fz,
-        )
-
-    def pad_normal_xyz(self) -> tuple[float, float, float]:
-        """:meth:`pad_normal` as three floats."""
-        k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
-        if k >= 0:
-            pd = self.law.faces[k]
-            return pd[3], pd[4], pd[5]
-        r = self.data.xmat[self.body["pad"]]
-        return -float(r[0]), -float(r[3]), -float(r[6])
-
-    def pad_normal(self) -> np.ndarray:
-        """The pad's axis with the ideal self-aligning wrist: the normal of the face it is
-        seated on (or was last seated on), else the boom axis reversed."""
-        k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
-        if k >= 0:
-            return self._pn[k].copy()
-        return -self.pad_axis()
-
-    def sensor_normal_force(self) -> float:
-        """Compressive force along the pad axis read by the wrist sensor (no noise) [N]."""
-        a = self.sensor_adr
-        f = self.data.sensordata
-        fx, fy, fz = float(f[a]), float(f[a + 1]), float(f[a + 2])
-        r = self.data.site_xmat[self._wrist_site]
-        k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
-        if k >= 0:
-            nx, ny, nz = self.law.faces[k][3:6]
-        else:  # pad axis = boom axis reversed
-            nx, ny, nz = -float(r[0]), -float(r[3]), -float(r[6])
-        wx = float(r[0]) * fx + float(r[1]) * fy + float(r[2]) * fz
-        wy = float(r[3]) * fx + float(r[4]) * fy + float(r[5]) * fz
-        wz = float(r[6]) * fx + float(r[7]) * fy + float(r[8]) * fz
-        return -(wx * nx + wy * ny + wz * nz)
-
-    def wrist_readout(self) -> tuple[float, float, float, float, float, float, float]:
-        """:meth:`wrist_force_xyz`, :meth:`sensor_normal_force` and :meth:`pad_normal_xyz` in one read-out
-        (the same arithmetic; the control tick's sensor read).
-
-        Returns:
-            ``(w_x, w_y, w_z, f_n, n_x, n_y, n_z)``: the wrist force in the site frame [N], the
-            compressive force along the pad axis [N] and the pad axis (unit).
-        """
-        a = self.sensor_adr
-        fx, fy, fz = self._sensordata[a : a + 3].tolist()
-        r0, r1, r2, r3, r4, r5, r6, r7, r8 = self._wrist_xmat.tolist()
-        wx = r0 * fx + r1 * fy + r2 * fz
-        wy = r3 * fx + r4 * fy + r5 * fz
-        wz = r6 * fx + r7 * fy + r8 * fz
-        k = self.contact_panel if self.contact_panel >= 0 else self.last_panel
-        if k >= 0:
-            pd = self.law.faces[k]
-            nx, ny, nz = pd[3], pd[4], pd[5]
-            return wx, wy, wz, -(wx * nx + wy * ny + wz * nz), nx, ny, nz
-        # pad axis = boom axis reversed (the sensor's frame for the force, the pad body's for the axis)
-        fn = -(wx * -r0 + wy * -r3 + wz * -r6)
-        pm = self._pad_xmat
-        return wx, wy, wz, fn, -float(pm[0]), -float(pm[3]), -float(pm[6])
-
-    def wheel_loads(self) -> np.ndarray:
-        """Normal contact force on each wheel (fl, fr, rl, rr) [N]."""
-        d, m = self.data, self.model
-        out = [0.0, 0.0, 0.0, 0.0]
-        if d.ncon:
-            wheel_of = self._wheel_of_geom
-            ground = self.ground_geom
-            con = d.contact
-            # a frictionless (condim 1) contact's normal force is its one constraint force, as
-            # mj_contactForce reads it under the pyramidal cone; any other contact asks mj_contactForce
-            direct = self._cone_pyramidal
-            efc = d.efc_force
-            rows = zip(
-                con.geom1.tolist(),
-                con.geom2.tolist(),
-                con.dim.tolist(),
-                con.efc_address.tolist(),
-                strict=True,
-            )
-            for i, (g1, g2, dim, adr) in enumerate(rows):
-                w = wheel_of.get(g1 if g2 == ground else g2)
-                if w is None:
-                    continue
-                if direct and dim == 1:
-                    out[w] += float(efc[adr]) if adr >= 0 else 0.0
-                else:
-                    f6 = np.zeros(6)
-                    mujoco.mj_contactForce(m, d, i, f6)
-                    out[w] += float(f6[0])
-        return np.array(out)
-
-    def com(self) -> np.ndarray:
-        """Whole-robot centre of mass (site frame) [m]."""
-        return self.data.subtree_com[self.body["base"]].copy()
-
-    def total_mass(self) -> float:
-        """Whole-robot mass [kg]."""
-        return float(self.model.body_subtreemass[self.body["base"]])
-
-    def warnings(self) -> dict[str, int]:
-        """MuJoCo warning counters that fired (name -> count)."""
-        out = {}
-        for i, w in enumerate(self.data.warning):
-            if w.number > 0:
-                out[mujoco.mjtWarning(i).name] = int(w.number)
-        return out
