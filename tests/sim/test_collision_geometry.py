@@ -16,6 +16,7 @@ import math
 
 import mujoco
 import numpy as np
+import pytest
 
 from planner.field import KeepOut, Panel
 from planner.solids import keep_out_solids, panel_solid
@@ -403,3 +404,50 @@ def test_the_pad_box_laid_on_a_face_by_the_wrist_collides_where_it_lies():
                 bad.append(f"pad / {s.name}: oracle gap {1000 * gap:+.1f} mm, q {np.round(q, 3).tolist()}")
     assert not bad, "\n".join(bad)
     assert min(tally["pad"]) >= 5, tally
+
+
+@pytest.mark.parametrize("retract", [True, False])
+def test_a_face_left_while_the_pad_presses_it_is_handed_back_only_once_clear(retract):
+    """The stroke ends with the pad still pressed 1 cm into its face: the face is not handed back to
+    MuJoCo then (a contact 1 cm deep would throw the boom out), the pad's law keeps acting; once the pad
+    backs off clear the face is solid for it again, with no collision. Left pressed beyond the grace
+    period, the overlap is a collision episode of its own, with no force."""
+    from sim import exemption
+    from sim.plant import PlantConfig
+
+    robot = RobotParams().replace(pitch_stiffness=1e5, yaw_stiffness=1e5)
+    wall = Panel("wall", np.array([0.3 + 2.0 + 0.01, 0.0, 1.5]), 1.0, 1.0, math.pi, math.pi / 2, 0.1)
+    plant = Plant(
+        robot,
+        (wall,),
+        G,
+        config=PlantConfig(timestep=2e-4),
+        q0=(0.0, 0.0, 2.0),
+        settle=0.3,
+        solids=[panel_solid(wall, 0)],
+    )
+    g = plant.panel_geoms[0][0]
+    plant.set_cleaning_face(0)
+    plant.command(0.0, 0.0, (0.0, 0.0, 0.01))
+    plant.step(2.0)  # 1 cm into the face: 8 N on the pad's law
+    plant.command(0.0, 0.0, (0.0, 0.0, 0.0))
+    plant.step(0.2)
+    assert plant.contact_normal_force > 5.0
+    plant.set_cleaning_face(None)
+    plant.step(0.5)
+    assert plant.exemption.pending and plant.model.geom_conaffinity[g] == cg.cleaning_affinity(True)
+    assert plant.contact_normal_force > 5.0 and plant.collisions.episodes == []
+    if retract:
+        plant.command(0.0, 0.0, (0.0, 0.0, -0.05))
+        plant.step(2.0)
+        plant.command(0.0, 0.0, (0.0, 0.0, 0.0))
+        plant.step(0.2)
+        assert not plant.exemption.pending and plant.model.geom_conaffinity[g] == cg.SOLID_AFFINITY
+        assert plant.collisions.episodes == []
+    else:
+        plant.step(exemption.GRACE + 0.5)
+        eps = plant.collisions.episodes
+        assert eps and {(c.part, c.solid) for c in eps} <= {("pad", "panel wall"), ("boom_tip", "panel wall")}
+        assert all(c.force == 0.0 and c.depth > 0.005 for c in eps)
+        assert plant.exemption.pending  # still not handed back: the pad is still in it
+    assert plant.warnings() == {} and plant.wrist_force_norm() < 20.0
