@@ -2,8 +2,10 @@
 
 Runs the same plans and simulations as the tests (``tests/mission/test_missions.py::_run``: WBC every
 5th tick, seed 0) and prints, per mission: reach per stroke, RMS force error and sweep-start peak
-error per stroke [N], achieved coverage, mission time against the plan's estimate, peak force [N],
-smallest wheel load [N] and how each stroke ended. About a minute on 2 cores.
+error per stroke [N], achieved coverage, mission time against the plan's estimate, peak contact and
+wrist forces [N], smallest wheel load [N], collisions and how each stroke ended; then the executive's
+missions on issue 11's site (``tests/mission/test_executive.py``: nominal; every lift-off cut short,
+the pad left pressing; the same with the old handling of a stopped move). About two minutes on 2 cores.
 
 With ``--robust`` it also runs the robustness cases of the tests (``ROBUST``: the plant's boom, or
 boom and pad, stiffnesses x0.5 / x1.5 of what the controller assumes; 100 ms force dropouts) and
@@ -17,9 +19,13 @@ use (``identified``; the truth is 1 / the stiffness scale). About 5 minutes more
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "mission"))
 
+import test_executive as te  # noqa: E402
 import test_missions as tm  # noqa: E402
+
+from sim.verdict import safety_failures  # noqa: E402
 
 if __name__ == "__main__":
     worst = 0.0
@@ -34,7 +40,24 @@ if __name__ == "__main__":
             f"peak_N={[round(s['sweep_start_peak_error'] or float('nan'), 2) for s in m['strokes']]} "
             f"coverage={m['coverage_achieved']:.3f} "
             f"time={100 * (m['mission_time'] / m['mission_time_planned'] - 1):+.1f}% "
-            f"max_force_N={m['max_force']:.2f} min_wheel_N={m['min_wheel_load']:.1f} "
+            f"max_force_N={m['max_force']:.2f} max_wrist_N={m['max_wrist_force']:.2f} "
+            f"min_wheel_N={m['min_wheel_load']:.1f} collisions={m['collision_count']} "
+            f"ends={[s['events'][-1]['event'] for s in m['strokes']]}"
+        )
+    # the executive's missions on issue 11's site (hand-written plan, tests/mission/test_executive.py)
+    for key, kw in (("nominal", {}), ("issue", {"cut_liftoff": True}),
+                    ("issue_old", {"cut_liftoff": True, "old_recovery": True})):
+        sc, _, m, _ = te.issue_site_run(key, **kw)
+        rms = [float("nan") if s["rms_force_error"] is None else s["rms_force_error"] for s in m["strokes"]]
+        if key == "nominal":
+            worst = max([worst, *(v for v in rms if v == v)])
+        print(
+            f"issue_site_{key:10s} rms_N={[round(v, 3) for v in rms]} "
+            f"peak_N={[round(s['sweep_start_peak_error'] or float('nan'), 2) for s in m['strokes']]} "
+            f"coverage={m['coverage_achieved']:.3f} max_force_N={m['max_force']:.2f} "
+            f"max_wrist_N={m['max_wrist_force']:.2f} min_wheel_N={m['min_wheel_load']:.1f} "
+            f"collisions={m['collision_count']} aborted={m['aborted']!r} "
+            f"verdict={safety_failures(m, sc.mission.force_limit)} "
             f"ends={[s['events'][-1]['event'] for s in m['strokes']]}"
         )
     if "--robust" in sys.argv[1:]:

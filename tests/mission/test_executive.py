@@ -77,10 +77,27 @@ def _run(key: str, plan: dict, sc, *, cut_liftoff: bool = False, old_recovery: b
     return out
 
 
-def test_a_pad_left_pressing_on_its_face_is_freed_and_every_later_stroke_runs():
+def issue_site_run(key: str, **kw):
+    """The hand plan of issue 11's site (3 blanket strokes at 9.4-9.7 m, 2 on the 45-degree panel, a drive
+    back) simulated once per ``key`` (``nominal``, ``issue``: lift-offs cut short, ``issue_old``: that
+    and the old handling of a stopped move); ``(runner, metrics, log)``."""
     sc = load_scenario(SITE)
-    plan = hand_plan(sc, STROKES, drive_back=1.0)
-    r, m, log = _run("issue", plan, sc, cut_liftoff=True)
+    return sc, *_run(key, hand_plan(sc, STROKES, drive_back=1.0), sc, **kw)
+
+
+def test_the_issue_site_meets_the_mission_criteria_on_a_clear_plan():
+    """Nominal: the long soft reach (9.4-9.7 m) and the 45-degree panel at 2.4 m, every stroke to its end
+    within the force-tracking criteria of the mission tests, nothing touched, driven stowed."""
+    sc, r, m, log = issue_site_run("nominal")
+    assert [s["events"][-1]["event"] for s in m["strokes"]] == ["done"] * 5
+    assert max(s["rms_force_error"] for s in m["strokes"]) <= 0.15
+    assert max(s["sweep_start_peak_error"] for s in m["strokes"]) <= 1.0
+    assert safety_failures(m, sc.mission.force_limit) == [] and drove_only_stowed(log, sc.robot)
+    assert m["coverage_achieved"] >= 0.99 * m["coverage_planned"]
+
+
+def test_a_pad_left_pressing_on_its_face_is_freed_and_every_later_stroke_runs():
+    sc, r, m, log = issue_site_run("issue", cut_liftoff=True)
     ends = [s["events"][-1]["event"] for s in m["strokes"]]
     assert ends == ["done"] * 5, [(s["id"], s["events"][-1]) for s in m["strokes"]]
     # the issue's symptom happened (a push of ~1 N before each later move) and was resolved each time
@@ -99,9 +116,7 @@ def test_without_freeing_the_pad_every_later_stroke_is_lost_and_the_rover_stays_
     """The same run with the old handling of a stopped move: the issue's cascade (every later move
     stopped at once by the pad still pressing, the stow too); the drive interlock then ends the
     mission where the rover stands instead of driving back with the boom out."""
-    sc = load_scenario(SITE)
-    plan = hand_plan(sc, STROKES, drive_back=1.0)
-    r, m, log = _run("issue_old", plan, sc, cut_liftoff=True, old_recovery=True)
+    sc, r, m, log = issue_site_run("issue_old", cut_liftoff=True, old_recovery=True)
     ends = [s["events"][-1]["event"] for s in m["strokes"]]
     assert ends[0] == "done" and ends[1:] == ["abandon"] * 4, ends
     assert "stow did not finish" in (m["aborted"] or "")

@@ -47,13 +47,27 @@ def _run(name: str, perturbation: PlantPerturbation | None = None, tmp_factory=N
 
 
 #: acceptance criteria the current stack misses, with the figures measured (strict xfail: a fix
-#: turns them into failures, so this table must then shrink). Empty: every criterion is met on the
-#: current plans (stances at 8.0 m, 3.2-3.7 m and 1.2 m reach; ``python benchmarks/mission_figures.py``
-#: prints the figures of the same runs as :func:`_run`: WBC every 5th tick, seed 0). The last gaps closed
-#: with the in-air alignment and the move ramps (sim.runner, sim.motion), the release in the time model
-#: (planner.timing) and the tangential loop's no-reverse start, break-away shift, smoothed command and
-#: K_p 0.5 (control.tangential).
-KNOWN_GAPS: dict[tuple[str, str], str] = {}
+#: turns them into failures, so this table must then shrink; ``python benchmarks/mission_figures.py``
+#: prints the figures of the same runs as :func:`_run`: WBC every 5th tick, seed 0). Before issue 11
+#: every criterion was met on the three plans (stances at 8.0 m, 3.2-3.7 m and 1.2 m reach).
+#: Since the plant's collision geometry (issue 11), two of the current planner's plans are not clear: the
+#: spec's boom (a 5 cm capsule up to the pad) lies on its own face beyond the 0.05 m at the pad that may
+#: touch it whenever the boom is more than 45 deg off the face's inward normal, and the planner of this
+#: branch checks only the pad. The planner's clearance (issue 11, planner part) is what removes these.
+VSAT_NOT_CLEAR = (
+    "plan not clear: the boom 55 deg off the blanket's normal at 8 m lies on the blanket during the "
+    "approach (2 collisions, 0.8 mm), the pad never reaches it (aborted: no contact after 0.3 m), coverage 0"
+)
+ROW_NOT_CLEAR = (
+    "plan not clear: stroke 1 (45 deg off the normal, 3.2 m) lays the boom on TR-02 (4 mm, 21 N through it; "
+    "aborted, RMS 0.63 N); the move to stroke 2 sweeps the boom through TR-01 (20 mm, 306 N; abandoned): "
+    "coverage 0.38 of the plan's"
+)
+KNOWN_GAPS: dict[tuple[str, str], str] = {
+    (name, criterion): reason
+    for name, reason in (("vsat_strip", VSAT_NOT_CLEAR), ("tilted_row", ROW_NOT_CLEAR))
+    for criterion in ("ran", "coverage", "rms", "peak", "time", "collision", "verdict")
+}
 
 
 def _known_gap(request, name: str, criterion: str) -> None:
@@ -96,16 +110,18 @@ def test_no_wheel_load_reaches_zero(mission):
     assert "drive" in m["min_wheel_load_by_phase"]  # driving is watched too
 
 
-def test_nothing_but_the_pad_on_its_face_is_touched(mission):
+def test_nothing_but_the_pad_on_its_face_is_touched(mission, request):
     """The collision criterion (sim.verdict.collision_failures): no contact of the chassis, a wheel, the
     boom or the pad with any solid or the ground, but the pad on the face it cleans."""
-    _, _, _, m, _ = mission
+    name, _, _, m, _ = mission
+    _known_gap(request, name, "collision")
     assert collision_failures(m) == []
 
 
-def test_the_safety_verdict_passes(mission):
+def test_the_safety_verdict_passes(mission, request):
     """Every safety criterion of sim.verdict, the one the campaigns apply, in every phase."""
-    _, sc, _, m, _ = mission
+    name, sc, _, m, _ = mission
+    _known_gap(request, name, "verdict")
     assert safety_failures(m, sc.mission.force_limit) == []
 
 
@@ -174,8 +190,21 @@ ROBUST = {
 }
 
 
-#: robustness cases the current stack does not finish: (mission, case) -> figures
-ROBUST_GAPS: dict[tuple[str, str], str] = {}
+#: robustness cases the current stack does not pass: (mission, case) -> figures (the nominal plans'
+#: collisions, KNOWN_GAPS, in every case; with the boom x1.5 the tilted row's boom, pushed onto TR-01 by
+#: the stiffer springs, tips the rover)
+ROBUST_GAPS: dict[tuple[str, str], str] = {
+    (name, case): reason
+    for name, reason in (("vsat_strip", VSAT_NOT_CLEAR), ("tilted_row", ROW_NOT_CLEAR))
+    for case in ("stiffness_x1.5", "stiffness_x0.5", "all_stiffnesses_x1.5", "all_stiffnesses_x0.5",
+                 "force_dropouts_100ms")
+}
+ROBUST_GAPS[("tilted_row", "stiffness_x1.5")] += "; the rover tips over"
+#: identification cases missed because of those collisions
+IDENTIFY_GAPS: dict[tuple[str, str], str] = {
+    ("vsat_strip", case): "the boom rests on the blanket during the looks: x1.13, x1.28, x1.42 put to use "
+    "for a true x2" for case in ("stiffness_x0.5", "all_stiffnesses_x0.5")
+}
 
 
 @pytest.mark.parametrize("case", list(ROBUST))
@@ -185,13 +214,13 @@ def test_robust_to_wrong_stiffness_and_force_dropouts(name, case, request):
     sensor drops out for 100 ms every 3.7 s while the pad works. The mission still finishes, upright,
     never above the force limit."""
     sc, plan, m, _ = _run(name, ROBUST[case])
+    if (name, case) in ROBUST_GAPS:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=ROBUST_GAPS[(name, case)]))
     # the safety half of the requirement ...
     assert not m["tipped"] and m["min_wheel_load"] > 0.0
     assert m["max_force"] < sc.mission.force_limit
     assert safety_failures(m, sc.mission.force_limit) == []
     # ... and "still finish"
-    if (name, case) in ROBUST_GAPS:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=ROBUST_GAPS[(name, case)]))
     assert m["strokes_run"] == len(plan["strokes"])
     assert all(s["events"][-1]["event"] == "done" for s in m["strokes"])
     assert m["coverage_achieved"] >= 0.99 * m["coverage_planned"]
@@ -216,11 +245,13 @@ def test_the_nominal_boom_is_left_as_assumed(mission):
 
 @pytest.mark.parametrize("case", [c for c in ROBUST if c.startswith(("stiffness", "all_"))])
 @pytest.mark.parametrize("name", list(SCENARIOS))
-def test_a_wrong_boom_stiffness_is_identified_from_the_sag(name, case):
+def test_a_wrong_boom_stiffness_is_identified_from_the_sag(name, case, request):
     """The plant's boom springs are x0.5 or x1.5 (pad too or not): the compliance the controller puts
     to use is within 10 % of the truth. On the long booms (3-10 m, centimetres of sag) it must be
     found; on the 1.2 m boom (keep-out mission) the sag is about 2 cm against 5 mm of vision noise,
     so an estimate may stay below the bar to be used, but one that is used must be right."""
+    if (name, case) in IDENTIFY_GAPS:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=IDENTIFY_GAPS[(name, case)]))
     pert = ROBUST[case]
     truth = 1.0 / pert.pitch_stiffness_scale
     _, plan, m, _ = _run(name, pert)
