@@ -12,8 +12,9 @@ r"""The wrist-force guards of the executive's free-air motions.
   from it, else the direction of the push) until the reading is released, up to 1.5 times the
   release distance ``|F| / k_eq`` the controller's stiffnesses give plus :data:`BACKOFF_MARGIN`; then it
   holds still in free air and the zero is re-taken. A reading that did not drop while the pad moved
-  well past where a contact would have let go is an offset: it is zeroed the same way. One that
-  dropped but not enough means the pad is still held: the function says so and the caller gives up
+  (as the camera saw it: a boom held by something else does not follow its joints) well past where
+  a contact would have let go is an offset: it is zeroed the same way. Anything else means the pad is
+  still held: the function says so and the caller gives up
   what it was doing (a stroke) or ends the mission (a stow).
 
 Nothing here reads the plant: only :class:`sim.sensors.Readings`, through the executive's
@@ -54,8 +55,13 @@ NORMAL_HINT_DEG = 60.0
 GROW_FACTOR, GROW_MARGIN = 2.0, 1.0  # [1], [N]
 #: time constant of the push's low-pass while backing off [s]
 PUSH_LOWPASS = 0.05
-#: a reading that kept this fraction of itself over a full back-off is a sensor offset, not a contact
+#: the pad counts as free below this fraction of the bump threshold (hysteresis: a push that sits at
+#: the threshold would stop every move on its noise and be called free between the stops)
+FREE_FRACTION = 0.5
+#: a reading that kept this fraction of itself over a full back-off is a sensor offset, not a contact ...
 OFFSET_KEPT = 0.7
+#: ... when the camera saw the pad go at least this fraction of the back-off (else something holds it)
+OFFSET_SEEN = 0.5
 
 
 class Executive(Protocol):
@@ -131,15 +137,19 @@ class BumpDetector:
         return f if self.count >= BUMP_SAMPLES else None
 
 
-def _mean_push(ex: Executive, phase: str, seconds: float, weight_z: float) -> np.ndarray:
-    """Hold the boom still for ``seconds`` [s] and average the push readings (zeros if none came)."""
-    acc, n = np.zeros(3), 0
+def _hold(ex: Executive, phase: str, seconds: float, weight_z: float) -> tuple[np.ndarray, np.ndarray | None]:
+    """Hold the boom still for ``seconds`` [s]: the mean push reading (zeros if none came) and the mean
+    of the vision frames of the pad that arrived meanwhile (``None`` if none)."""
+    acc, n, tips = np.zeros(3), 0, []
     for _ in range(max(1, int(round(seconds / ex.dt)))):
-        p = contact_push(ex.step_boom(phase, (0.0, 0.0, 0.0)), weight_z)
+        r = ex.step_boom(phase, (0.0, 0.0, 0.0))
+        p = contact_push(r, weight_z)
         if p is not None:
             acc += p
             n += 1
-    return acc / n if n else acc
+        if r.tip_fresh and r.tip is not None:
+            tips.append(r.tip)
+    return (acc / n if n else acc), (np.mean(tips, axis=0) if tips else None)
 
 
 def release_distance(push: float, normal: np.ndarray, base_yaw: float, q: np.ndarray, robot) -> float:
@@ -167,7 +177,8 @@ def free_the_pad(
         phase: the phase name the ticks are logged under.
         zero: the executive's sensor zero (re-taken here).
         robot: the robot as the controller believes it (rates, stiffnesses).
-        threshold: the push [N] that counts as contact (:func:`bump_threshold`).
+        threshold: the push [N] that counts as contact (:func:`bump_threshold`); the pad is free below
+            :data:`FREE_FRACTION` of it.
         weight_z: what the sensor reads of the pad's weight along ``z`` [N].
         face_normal: outward normal of the face the pad was meant for or last worked on (``None``:
             none); the pad backs off along it when the push points within :data:`NORMAL_HINT_DEG` of
@@ -176,11 +187,11 @@ def free_the_pad(
     Returns:
         False when the pad is still held after the longest back-off (the caller gives up).
     """
-    for _ in range(int(round(STOP_SETTLE / ex.dt))):
-        ex.step_boom(phase, (0.0, 0.0, 0.0))
-    push = _mean_push(ex, phase, PUSH_WINDOW, weight_z)
+    _, tip0 = _hold(ex, phase, STOP_SETTLE, weight_z)
+    push, _ = _hold(ex, phase, PUSH_WINDOW, weight_z)
     f0 = float(np.linalg.norm(push))
-    if f0 <= threshold:
+    free = FREE_FRACTION * threshold
+    if f0 <= free:
         ex.event("backoff", f"push {f0:.2f} N after the stop: the pad is free")
         return True
     n = push / f0  # the face pushes the pad along its outward normal
@@ -218,14 +229,16 @@ def free_the_pad(
             if f_lp > grown:  # pushing into something else: not this way
                 ex.event("backoff", f"the push grows to {f_lp:.2f} N while backing off: stopped")
                 break
-            released_for = released_for + ex.dt if f_now <= threshold else 0.0
+            released_for = released_for + ex.dt if f_now <= free else 0.0
         if released_for >= RELEASED_TIME:
             extra += along * ex.dt
-    for _ in range(int(round(ZERO_SETTLE / ex.dt))):
-        ex.step_boom(phase, (0.0, 0.0, 0.0))
-    residual = _mean_push(ex, phase, ZERO_WINDOW, weight_z)
+    _hold(ex, phase, ZERO_SETTLE, weight_z)
+    residual, tip1 = _hold(ex, phase, ZERO_WINDOW, weight_z)
     f_res = float(np.linalg.norm(residual))
-    if released_for >= RELEASED_TIME or f_res <= threshold:
+    # how far the pad really went along the normal, as the camera saw it (a boom held by something
+    # else does not follow its joints)
+    seen = float((tip1 - tip0) @ n) if tip0 is not None and tip1 is not None else math.nan
+    if released_for >= RELEASED_TIME or f_res <= free:
         zero.add(residual)
         ex.event(
             "backoff",
@@ -233,15 +246,19 @@ def free_the_pad(
             f"zero re-taken in free air ({f_res:.3f} N)",
         )
         return True
-    if f_res >= OFFSET_KEPT * f0 and travel >= 1.5 * release:
+    if f_res >= OFFSET_KEPT * f0 and travel >= 1.5 * release and seen >= OFFSET_SEEN * travel:
         zero.add(residual)
         ex.event(
             "rezero",
-            f"a push of {f_res:.2f} N stayed over {travel:.2f} m of back-off (a contact would "
+            f"a push of {f_res:.2f} N stayed while the pad went {seen:.2f} m back (a contact would "
             f"have let go within {release:.2f} m): the sensor's offset, zeroed",
         )
         return True
-    ex.event("backoff", f"the pad is still held after {travel:.2f} m of back-off: {f_res:.2f} N")
+    ex.event(
+        "backoff",
+        f"the pad is still held after {travel:.2f} m of back-off ({seen:.2f} m seen by the camera): "
+        f"{f_res:.2f} N",
+    )
     return False
 
 

@@ -30,16 +30,16 @@ from wbc.params import RobotParams
 DT = 0.002
 
 
-def _readings(t, f3, q=(0.0, 0.3, 5.0), base=(0.0, 0.0, 0.0)):
+def _readings(t, f3, q=(0.0, 0.3, 5.0), base=(0.0, 0.0, 0.0), tip=None):
     f3 = None if f3 is None else np.asarray(f3, dtype=float)
     return Readings(
         t,
         None if f3 is None else 0.0,
         0.0,
         f3,
-        None,
-        math.nan,
-        False,
+        None if tip is None else np.asarray(tip, dtype=float),
+        t,
+        tip is not None,
         np.asarray(q, float),
         np.asarray(base, float),
     )
@@ -79,25 +79,30 @@ def test_the_zero_comes_off_the_three_axis_and_the_normal_readings():
 
 class StandIn:
     """A rigid boom pressing on a wall ``x = wall`` (outward normal -x) with ``k`` [N/m]; the sensor
-    reads the wall's force on the pad plus ``offset``."""
+    reads the wall's force on the pad plus ``offset``; a camera sees the pad exactly, every 0.1 s.
+    ``stuck``: something holds the boom, the pad stays where it is whatever the joints do."""
 
-    def __init__(self, robot, q, wall, k, offset=(0.0, 0.0, 0.0)):
+    def __init__(self, robot, q, wall, k, offset=(0.0, 0.0, 0.0), stuck=False):
+        self.stuck = stuck
         self.robot, self.dt, self.wall, self.k = robot, DT, wall, k
         self.offset = np.asarray(offset, dtype=float)
         self.q = np.asarray(q, dtype=float)
+        self.q0 = self.q.copy()
         self.t = 0.0
         self.events: list[tuple[str, str]] = []
         self.readings = self._read()
 
     def pad(self):
-        return forward(np.zeros(3), self.q, self.robot)
+        return forward(np.zeros(3), self.q0 if self.stuck else self.q, self.robot)
 
     def push(self):
         pen = self.pad()[0] - self.wall
         return np.array([-self.k * max(pen, 0.0), 0.0, 0.0])
 
     def _read(self):
-        return _readings(self.t, self.push() + self.offset + np.array([0.0, 0.0, -0.02 * 1.62]), q=self.q)
+        frame = round(self.t / DT) % 50 == 0
+        f3 = self.push() + self.offset + np.array([0.0, 0.0, -0.02 * 1.62])
+        return _readings(self.t, f3, q=self.q, tip=self.pad() if frame else None)
 
     def step_boom(self, phase, qdot):
         self.q = np.clip(
@@ -111,10 +116,10 @@ class StandIn:
         self.events.append((name, detail))
 
 
-def _pressed(robot, k, force, offset=(0.0, 0.0, 0.0)):
+def _pressed(robot, k, force, offset=(0.0, 0.0, 0.0), stuck=False):
     q = np.array([0.0, 0.4, 9.0])
     wall = float(forward(np.zeros(3), q, robot)[0]) - force / k  # pressed in by F / k
-    return StandIn(robot, q, wall, k, offset)
+    return StandIn(robot, q, wall, k, offset, stuck)
 
 
 def _free(ex, robot, normal=(-1.0, 0.0, 0.0)):
@@ -146,6 +151,16 @@ def test_a_push_that_stays_while_backing_off_is_the_sensors_offset():
     ok, zero = _free(ex, robot)
     assert ok and any(name == "rezero" for name, _ in ex.events)
     np.testing.assert_allclose(zero.offset, (0.0, 0.0, 1.0), atol=1e-6)
+
+
+def test_a_push_that_stays_because_the_boom_is_held_is_not_taken_for_an_offset():
+    """The boom is held by something else (the pad does not follow the joints): the push stays as in
+    the offset case, but the camera sees the pad not move: held, nothing zeroed."""
+    robot = RobotParams()
+    ex = _pressed(robot, 1000.0, 1.5, stuck=True)
+    ok, zero = _free(ex, robot)
+    assert not ok and not any(name == "rezero" for name, _ in ex.events)
+    assert np.linalg.norm(zero.offset) == 0.0
 
 
 def test_a_pad_held_beyond_the_longest_back_off_is_reported_held():
