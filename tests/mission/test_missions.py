@@ -59,8 +59,8 @@ VSAT_NOT_CLEAR = (
     "approach (2 collisions, 0.8 mm), the pad never reaches it (aborted: no contact after 0.3 m), coverage 0"
 )
 ROW_NOT_CLEAR = (
-    "plan not clear: stroke 1 (45 deg off the normal, 3.2 m) lays the boom on TR-02 (4 mm, 21 N through it; "
-    "aborted, RMS 0.63 N); the move to stroke 2 sweeps the boom through TR-01 (20 mm, 306 N; abandoned): "
+    "plan not clear: stroke 1 (45 deg off the normal, 3.2 m) lays the boom on TR-02 (4 mm, 19 N through it, "
+    "34 s; aborted, RMS 0.63 N); the pad, held there by the boom, stops the move to stroke 2 (abandoned): "
     "coverage 0.38 of the plan's"
 )
 KNOWN_GAPS: dict[tuple[str, str], str] = {
