@@ -181,11 +181,16 @@ def test_compliant_boom_sags_like_the_statics():
 
 
 def test_shipped_scenarios_step_without_warnings():
+    """Every shipped scenario's plant, with its solids as collision geometry (the 1 000-panel field
+    too: 1 000 convex meshes), stands at its start touching nothing and steps without a MuJoCo warning
+    (driving and moving the boom a little: on the benchtop that meets the board's stand, 2 cm away)."""
+    from planner.solids import site_solids
+
     for path in sorted((ROOT / "scenarios").glob("*.yaml")):
         sc = load_scenario(path)
-        if len(sc.panels) > 200:
-            continue
-        plant = Plant(sc.robot, sc.panels, sc.site.gravity, base_pose=sc.site.start)
+        plant = Plant(sc.robot, sc.panels, sc.site.gravity, base_pose=sc.site.start, solids=site_solids(sc))
+        plant.step(0.2)
+        assert plant.collisions.episodes == [], (path.name, [c.describe() for c in plant.collisions.episodes])
         plant.command(0.1, 0.05, (0.05, 0.05, 0.05))
         plant.step(1.0)
         assert plant.warnings() == {}, path.name
