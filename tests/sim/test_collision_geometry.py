@@ -439,7 +439,7 @@ def test_a_face_left_while_the_pad_presses_it_is_handed_back_only_once_clear(ret
     assert plant.contact_normal_force > 5.0 and plant.collisions.episodes == []
     if retract:
         plant.command(0.0, 0.0, (0.0, 0.0, -0.05))
-        plant.step(2.0)
+        plant.step(4.0)  # 0.2 m back: the boom tip's cap (5 cm ahead of the pad) is 0.05 m clear
         plant.command(0.0, 0.0, (0.0, 0.0, 0.0))
         plant.step(0.2)
         assert not plant.exemption.pending and plant.model.geom_conaffinity[g] == cg.SOLID_AFFINITY
