@@ -32,8 +32,8 @@ robot:
   max_speed: 0.1
   mount: [0.45, 0.0, 1.0]
   # the board is a solid down to the ground (its stand, spec/scenario.md *Solids*): the stowed boom
-  # (yaw 0, pitch 0, shortest extension) stops 2 cm short of it, 0.25 m ahead of the pivot
-  extension_limits: [0.22, 1.0]
+  # (yaw 0, pitch 0, shortest extension) stops 1 cm short of it, 0.25 m ahead of the pivot
+  extension_limits: [0.23, 1.0]
   # a thin rig boom: it runs 10-20 deg off the board, and a 5 cm capsule would lie on the face
   boom_radius: 0.01
   tip_mass: 0.5

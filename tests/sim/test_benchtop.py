@@ -66,8 +66,8 @@ def test_benchtop_2N_matches_the_paper_or_better(tmp_path):
 #: pressed 6-12 mm into it while the boom runs 10 deg off the face: beyond the 5 cm at the pad that
 #: may touch the face, the 1 cm boom lies on it), measured with seed 1
 BOOM_ON_THE_BOARD = {
-    5.0: "the boom touches the board for 4.9 s (6.5 N through it): RMS 0.46 N, mean 4.73 N",
-    10.0: "the boom touches the board for 11 s (21 N through it): RMS 1.10 N, mean 9.16 N",
+    5.0: "the boom touches the board for 5.0 s (6.7 N through it): RMS 0.46 N, mean 4.73 N",
+    10.0: "the boom touches the board for 11.8 s (28.6 N through it): RMS 1.44 N, mean 8.94 N",
 }
 
 
