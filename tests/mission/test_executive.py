@@ -228,3 +228,23 @@ def test_a_stroke_through_a_panel_is_reported_and_fails_the_mission_criterion(tm
         test_missions.test_nothing_but_the_pad_on_its_face_is_touched(
             ("edited", sc, plan, m, str(out)), no_gaps
         )
+
+
+def test_a_stroke_without_a_clear_route_is_skipped_and_the_next_one_runs(monkeypatch):
+    """The router finds no clear move to the first stroke (``None``): the boom does not move, the stroke
+    is skipped with an event, the next stroke runs."""
+    sc = load_scenario(SITE)
+    plan = hand_plan(sc, STROKES[3:], drive_back=1.0)
+    real, calls = runner_mod.boom_route, []
+
+    def none_first(*args):
+        calls.append(args)
+        return None if len(calls) == 1 else real(*args)
+
+    monkeypatch.setattr(runner_mod, "boom_route", none_first)
+    r = MissionRunner(plan, sc, seed=0, wbc_every=WBC_EVERY)
+    r.run()
+    m = r.metrics(0.0)
+    assert [s["events"][-1]["event"] for s in m["strokes"]] == ["skip", "done"]
+    assert m["strokes"][0]["sweep_ticks"] == 0 and m["collision_count"] == 0
+    assert m["coverage_achieved"] < 0.99 * m["coverage_planned"]  # what was skipped is not cleaned
