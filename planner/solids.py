@@ -36,6 +36,8 @@ from planner.field import KeepOut, Panel, Scenario
 DEGENERATE_THICKNESS = 1e-3
 #: horizontal-normal length below which a face counts as horizontal (no structure offset)
 _HORIZONTAL = 1e-12
+#: the spec's own-face exemption: the boom's last stretch before the pad that may touch its face [m]
+OWN_FACE_TAIL = 0.05
 
 
 @dataclass(frozen=True)
@@ -149,6 +151,33 @@ def site_solids(scenario: Scenario) -> tuple[Solid, ...]:
     return tuple(out)
 
 
+def own_face_tail(cos_beta, boom_radius: float, clearance: float):
+    r"""Length [m] of the boom's last stretch before the pad that is exempt from its own face.
+
+    ``spec/plan.md`` exempts "the stroke's own face within the last 0.05 m before the pad". Taken
+    literally that exempts too little for any boom: a capsule of ``boom_radius`` whose axis leaves the
+    pad at ``β`` from the face's inward normal keeps ``clearance`` from the face plane only where the
+    axis is ``boom_radius + clearance`` in front of it, i.e. beyond :math:`(r + c)/\cos β` of the pad
+    (0.10 m straight on, 0.20 m at 60 deg with the defaults), so every stroke would fail. lunarsweep
+    reads the exemption as that stretch, and never shorter than the spec's 0.05 m:
+
+    .. math:: L = \max\left(0.05,\ \frac{r + c}{\cos β}\right)
+
+    Everything of the boom beyond ``L`` keeps ``clearance`` from its own panel too (the whole panel
+    solid lies behind its face plane, so that holds by construction there), and the whole boom keeps
+    it from every other solid and the ground. ``cos β`` is clipped at 0.05 (87 deg; the wrist seats
+    only below ``wrist_alignment``, 60 deg by default).
+
+    Args:
+        cos_beta: cosine of the angle between the boom axis (pivot -> pad) and the face's inward
+            normal (scalar or array).
+        boom_radius: ``robot.boom_radius`` [m].
+        clearance: ``mission.clearance`` [m].
+    """
+    c = np.clip(np.asarray(cos_beta, dtype=float), 0.05, 1.0)
+    return np.maximum(OWN_FACE_TAIL, (float(boom_radius) + float(clearance)) / c)
+
+
 def solid_volume(solid: Solid) -> float:
     """Volume [m^3] of a piece (divergence theorem over its outward triangles)."""
     v, f = solid.vertices, solid.faces
@@ -170,9 +199,11 @@ def point_depth(solid: Solid, points: np.ndarray) -> np.ndarray:
 
 __all__ = [
     "DEGENERATE_THICKNESS",
+    "OWN_FACE_TAIL",
     "Solid",
     "convex_piece",
     "keep_out_solids",
+    "own_face_tail",
     "panel_points",
     "panel_solid",
     "point_depth",

@@ -18,9 +18,11 @@ boom tip, pad         TIP / 0                 the ground and every solid but the
 
 The **chassis** is the footprint rectangle from the ground to the pivot height. The **boom** is the
 spec's capsule of ``boom_radius`` around the pivot--pad line, built of three convex pieces whose union
-is exactly that capsule: a sphere at the pivot, a cylinder from the pivot to :data:`TIP_LENGTH` short
-of the pad (its length follows the extension, :class:`BoomCollider`), and the *boom tip*, a capsule
-over the last :data:`TIP_LENGTH` whose far cap is the capsule's end at the pad. The boom tip and the
+is exactly that capsule: a sphere at the pivot, a cylinder from the pivot to the *tail* short of the
+pad (its length follows the extension, :class:`BoomCollider`), and the *boom tip*, a capsule over the
+tail whose far cap is the capsule's end at the pad. The tail is the stretch of boom exempt from its
+own face, :func:`planner.solids.own_face_tail` (at least :data:`TIP_LENGTH`, longer the more the boom
+leans off the face's normal; set per stroke, :meth:`BoomCollider.set_tail`). The boom tip and the
 **pad** (a square of ``pad_width``, 2 cm thick) may touch the face they clean: while a stroke runs
 (from the move toward it to the end of its lift-off) the TIP bit is cleared from that panel's solid
 (:func:`cleaning_affinity`), and the pad's own contact law acts there instead.
@@ -32,6 +34,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+
+from planner.solids import OWN_FACE_TAIL
 
 #: contype bit of the wheels (against the ground)
 WHEEL = 1
@@ -45,8 +49,8 @@ TIP = 8
 GROUND_AFFINITY = WHEEL | BOOM | TIP
 #: conaffinity of every solid
 SOLID_AFFINITY = BODY | BOOM | TIP
-#: length of the boom's last piece, which may touch the face being cleaned (``spec/plan.md``) [m]
-TIP_LENGTH = 0.05
+#: shortest boom tip, the spec's "last 0.05 m before the pad" (``spec/plan.md``) [m]
+TIP_LENGTH = OWN_FACE_TAIL
 #: shortest boom cylinder (the extension's lower limit is far above this) [m]
 MIN_CYLINDER = 1e-3
 #: solid colours: panels blue, keep-outs brown
@@ -89,10 +93,10 @@ def chassis_box(footprint: Sequence[float], pivot_height: float) -> tuple[tuple[
     return (0.5 * float(footprint[0]), 0.5 * float(footprint[1]), 0.5 * h), 0.5 * h
 
 
-def cylinder_span(ext: float) -> tuple[float, float]:
+def cylinder_span(ext: float, tail: float = TIP_LENGTH) -> tuple[float, float]:
     """``(centre, half length)`` [m] along the boom axis of the boom cylinder at extension ``ext``:
-    from the pivot to :data:`TIP_LENGTH` short of the pad."""
-    length = max(float(ext) - TIP_LENGTH, MIN_CYLINDER)
+    from the pivot to ``tail`` short of the pad."""
+    length = max(float(ext) - float(tail), MIN_CYLINDER)
     return 0.5 * length, 0.5 * length
 
 
@@ -105,16 +109,23 @@ class BoomCollider:
     too: all of it is rewritten here when the extension changes (:meth:`update`), before the step's
     collision detection, so that the broadphase and midphase see the boom as long as it is.
 
+    The boom tip (a capsule on the tip body, from the pad back along the boom) is sized the same way
+    by :meth:`set_tail`, and the cylinder ends where it begins.
+
     Args:
         model: the compiled ``mujoco.MjModel``.
         geom: id of the boom cylinder (its axis along the body's ``x``).
         body: id of the body that carries it (and nothing else).
         radius: ``robot.boom_radius`` [m].
+        tip_geom, tip_body: the boom tip capsule (axis along its body's ``x``, ending at the body's
+            origin, the pad) and the body that carries it alone; ``None``: a fixed tip.
     """
 
-    def __init__(self, model, geom: int, body: int, radius: float) -> None:
-        if int(model.body_geomnum[body]) != 1:
-            raise ValueError("the boom cylinder must be the only geom of its body (one BVH node)")
+    def __init__(self, model, geom: int, body: int, radius: float, tip_geom: int | None = None,
+                 tip_body: int | None = None) -> None:
+        for b in (body, tip_body):
+            if b is not None and int(model.body_geomnum[b]) != 1:
+                raise ValueError("the boom cylinder and the boom tip must each be alone on a body (BVH)")
         self.radius = float(radius)
         self._size = model.geom_size[geom]
         self._pos = model.geom_pos[geom]
@@ -127,10 +138,36 @@ class BoomCollider:
         if not np.allclose(np.abs(iquat), (1.0, 0.0, 0.0, 0.0)):
             raise ValueError("the boom body's inertial frame must be aligned with the body")
         self.ext = math.nan
+        self.tail = TIP_LENGTH
+        self._tip = None
+        if tip_geom is not None and tip_body is not None:
+            model.geom_sameframe[tip_geom] = 0
+            self._tip = (model.geom_size[tip_geom], model.geom_pos[tip_geom],
+                         model.geom_rbound[tip_geom : tip_geom + 1], model.geom_aabb[tip_geom],
+                         model.bvh_aabb[int(model.body_bvhadr[tip_body])],
+                         np.asarray(model.body_ipos[tip_body], dtype=float).copy())
+
+    def set_tail(self, tail: float) -> None:
+        """Make the boom tip ``tail`` [m] long (at least :data:`TIP_LENGTH`) and the cylinder end where
+        it begins."""
+        tail = max(float(tail), TIP_LENGTH)
+        if self._tip is None or abs(tail - self.tail) < 1e-9:
+            return
+        size, pos, rbound, aabb, bvh, ipos = self._tip
+        r, half = self.radius, 0.5 * tail
+        size[0], size[1] = r, half
+        pos[:] = (-half, 0.0, 0.0)
+        rbound[0] = half + r
+        aabb[:] = (0.0, 0.0, 0.0, r, r, half + r)  # capsule: its own frame, axis z
+        bvh[:] = (-half - ipos[0], -ipos[1], -ipos[2], half + r, r, r)
+        self.tail = tail
+        if math.isfinite(self.ext):
+            ext, self.ext = self.ext, math.nan
+            self.update(ext)
 
     def update(self, ext: float) -> None:
         """Size the cylinder for extension ``ext`` [m] (call after the body's ``ipos`` was set)."""
-        centre, half = cylinder_span(ext)
+        centre, half = cylinder_span(ext, self.tail)
         r = self.radius
         self._size[0], self._size[1] = r, half
         self._pos[:] = (centre, 0.0, 0.0)

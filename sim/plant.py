@@ -262,7 +262,8 @@ class Plant(PlantReadouts):
         """The boom cylinder's run-time sizing, the collision monitor and the solids of each panel."""
         m = self.model
         self.boom_collider = cg.BoomCollider(
-            m, m.geom("boom").id, self.body["pitch_flex"], self.robot.boom_radius
+            m, m.geom("boom").id, self.body["pitch_flex"], self.robot.boom_radius,
+            tip_geom=m.geom("boom_tip").id, tip_body=self.body["tip"],
         )
         self.pad_orienter = cg.PadOrienter(m, m.geom("pad").id, self.body["pad"])
         self._pad_face, self._orient_steps = -1, 0  # the face the pad box is laid on (-1: square)
@@ -292,15 +293,20 @@ class Plant(PlantReadouts):
             on_change=self.law.set_active,
         )
 
-    def set_cleaning_face(self, k: int | None) -> None:
+    def set_cleaning_face(self, k: int | None, tail: float | None = None) -> None:
         """Name the panel whose face the pad is cleaning (``None``: none), from the move toward a
         stroke to the end of its lift-off.
+
+        ``tail`` [m]: the stretch of boom before the pad exempt from that face
+        (:func:`planner.solids.own_face_tail` of the stroke's boom angles; default the spec's 0.05 m).
 
         With collision solids, the pad's contact law acts on that face (and on those cleaned just
         before, until the pad is clear of them: :mod:`sim.exemption`), and the pad and the boom tip
         get no MuJoCo contacts with those panels' solids; every other solid they touch is a
         collision. Without solids this only records the face.
         """
+        if k is not None:
+            self.boom_collider.set_tail(cg.TIP_LENGTH if tail is None else tail)
         self.exemption.select(k, self.time)
 
     @property

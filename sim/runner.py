@@ -58,7 +58,7 @@ from control.stroke_controller import StrokeController
 from control.tangential import TangentialGains
 from planner import timing
 from planner.coverage import coverage_areas
-from planner.solids import site_solids
+from planner.solids import own_face_tail, site_solids
 from sim import force_guard
 from sim.boom_route import boom_route, stow_route
 from sim.force_guard import PAD_MASS, BumpDetector, ForceZero, bump_threshold, free_the_pad
@@ -70,7 +70,7 @@ from sim.sensors import Readings, SensorSuite
 from sim.stow_guard import STOW_ATTEMPTS, boom_stowed, stow_error
 from wbc.controller import SensedState, WholeBodyController
 from wbc.deflection import deflect, deflected_margin_force, deflected_q
-from wbc.kinematics import forward, inverse
+from wbc.kinematics import forward, inverse, pivot_position
 from wbc.params import RobotParams
 from wbc.tasks import BaseHoldTask, Task, TickContext, TipVelocityTask
 
@@ -169,6 +169,7 @@ class MissionRunner:
         self.dt = 1.0 / self.mission.admittance_rate
         self._jac_every = max(1, int(0.1 / self.dt))  # ticks between refreshes of the joint map (10 Hz)
         self.strokes = {s["id"]: s for s in plan.get("strokes", [])}
+        self.stance_of = {st["id"]: st["pose"] for st in plan.get("stances", []) if isinstance(st, dict)}
         start = scenario.site.start
         self.plant = Plant(
             self.robot,
@@ -653,6 +654,19 @@ class MissionRunner:
         return True
 
     # ------------------------------------------------------------------- stroke
+    def _own_face_tail(self, entry: dict, panel) -> float:
+        """The boom's stretch before the pad exempt from the stroke's face (planner.solids.own_face_tail),
+        at the largest lean off the face's normal along the planned stroke."""
+        stance = self.stance_of.get(entry.get("stance"))
+        if stance is None:
+            return own_face_tail(1.0, self.robot.boom_radius, self.mission.clearance).item()
+        pose = np.array([stance["x"], stance["y"], stance["yaw"]], dtype=float)
+        a, b = np.asarray(entry["start"], dtype=float), np.asarray(entry["end"], dtype=float)
+        pts = a + np.linspace(0.0, 1.0, 11)[:, None] * (b - a)
+        d = pts - pivot_position(pose, self.robot)
+        cos_beta = -(d @ np.asarray(panel.normal, dtype=float)) / np.linalg.norm(d, axis=1)
+        return float(own_face_tail(cos_beta, self.robot.boom_radius, self.mission.clearance).max())
+
     def _stroke(self, entry: dict, first: bool) -> None:
         """Move to the stroke's standoff, then run :class:`control.stroke_controller.StrokeController`."""
         sid = entry["id"]
@@ -675,7 +689,7 @@ class MissionRunner:
         n = frame.n
         q_pre = self._aim(stroke.start + timing.APPROACH_STANDOFF * n)
         phase = "deploy" if first else "move"
-        self.plant.set_cleaning_face(self.panel_index[panel.id])
+        self.plant.set_cleaning_face(self.panel_index[panel.id], tail=self._own_face_tail(entry, panel))
         self.face_normal = np.asarray(panel.normal, dtype=float)
         reached = self._move_to_stroke(phase, q_pre)
         if reached is None:

@@ -48,26 +48,10 @@ def _run(name: str, perturbation: PlantPerturbation | None = None, tmp_factory=N
 
 #: acceptance criteria the current stack misses, with the figures measured (strict xfail: a fix
 #: turns them into failures, so this table must then shrink; ``python benchmarks/mission_figures.py``
-#: prints the figures of the same runs as :func:`_run`: WBC every 5th tick, seed 0). Before issue 11
-#: every criterion was met on the three plans (stances at 8.0 m, 3.2-3.7 m and 1.2 m reach).
-#: Since the plant's collision geometry (issue 11), two of the current planner's plans are not clear: the
-#: spec's boom (a 5 cm capsule up to the pad) lies on its own face beyond the 0.05 m at the pad that may
-#: touch it whenever the boom is more than 45 deg off the face's inward normal, and the planner of this
-#: branch checks only the pad. The planner's clearance (issue 11, planner part) is what removes these.
-VSAT_NOT_CLEAR = (
-    "plan not clear: the boom 55 deg off the blanket's normal at 8 m lies on the blanket during the "
-    "approach (2 collisions, 0.8 mm), the pad never reaches it (aborted: no contact after 0.3 m), coverage 0"
-)
-ROW_NOT_CLEAR = (
-    "plan not clear: stroke 1 (45 deg off the normal, 3.2 m) lays the boom on TR-02 (4 mm, 19 N through it, "
-    "34 s; aborted, RMS 0.63 N); the pad, held there by the boom, stops the move to stroke 2 (abandoned): "
-    "coverage 0.38 of the plan's"
-)
-KNOWN_GAPS: dict[tuple[str, str], str] = {
-    (name, criterion): reason
-    for name, reason in (("vsat_strip", VSAT_NOT_CLEAR), ("tilted_row", ROW_NOT_CLEAR))
-    for criterion in ("ran", "coverage", "rms", "peak", "time", "collision", "verdict")
-}
+#: prints the figures of the same runs as :func:`_run`: WBC every 5th tick, seed 0). Empty: with the
+#: boom exempt from its own face over the tail of planner.solids.own_face_tail (0.17 m at the VSAT
+#: strip's 55 deg, 0.14 m at the tilted row's 45 deg) every criterion is met on the three plans.
+KNOWN_GAPS: dict[tuple[str, str], str] = {}
 
 
 def _known_gap(request, name: str, criterion: str) -> None:
@@ -190,20 +174,21 @@ ROBUST = {
 }
 
 
-#: robustness cases the current stack does not pass: (mission, case) -> figures (the nominal plans'
-#: collisions, KNOWN_GAPS, in every case; with the boom x1.5 the tilted row's boom, pushed onto TR-01 by
-#: the stiffer springs, tips the rover)
+#: robustness cases the current stack does not pass: (mission, case) -> figures
+SOFT_DEPLOY = (
+    "boom x0.5: the deploy toward the blanket's lower edge, aimed with the nominal sag model, sags twice as "
+    "far as planned (1.0 m instead of 0.5 m at 6.4 m of extension) and the pad runs into the blanket's "
+    "supports under the face (9.5 mm, 29 N, until the stroke ends): the deploy is planned clear for the "
+    "nominal sag only, and the compliance is identified at the first look, after the deploy"
+)
 ROBUST_GAPS: dict[tuple[str, str], str] = {
-    (name, case): reason
-    for name, reason in (("vsat_strip", VSAT_NOT_CLEAR), ("tilted_row", ROW_NOT_CLEAR))
-    for case in ("stiffness_x1.5", "stiffness_x0.5", "all_stiffnesses_x1.5", "all_stiffnesses_x0.5",
-                 "force_dropouts_100ms")
+    ("vsat_strip", "stiffness_x0.5"): SOFT_DEPLOY,
+    ("vsat_strip", "all_stiffnesses_x0.5"): SOFT_DEPLOY,
 }
-ROBUST_GAPS[("tilted_row", "stiffness_x1.5")] += "; the rover tips over"
-#: identification cases missed because of those collisions
+#: identification cases missed because of that collision (the pad caught in the supports during the looks)
 IDENTIFY_GAPS: dict[tuple[str, str], str] = {
-    ("vsat_strip", case): "the boom rests on the blanket during the looks: x1.13, x1.28, x1.42 put to use "
-    "for a true x2" for case in ("stiffness_x0.5", "all_stiffnesses_x0.5")
+    ("vsat_strip", case): "the pad rests on the blanket's supports during the looks (SOFT_DEPLOY): the sag "
+    "they see is not the boom's alone" for case in ("stiffness_x0.5", "all_stiffnesses_x0.5")
 }
 
 

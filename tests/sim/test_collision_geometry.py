@@ -241,6 +241,68 @@ def test_one_plant_moved_through_the_extensions_keeps_the_boom_geometry_right():
     assert min(tally["boom"]) >= 10, tally
 
 
+def test_a_longer_boom_tip_keeps_the_boom_the_spec_capsule():
+    """The boom tip is resized per stroke (planner.solids.own_face_tail): with tails of 0.05-1 m set at
+    run time, the cylinder and the tip together still touch exactly where the oracle's capsule does."""
+    robot = RobotParams()
+    rng = np.random.default_rng(11)
+    pose = (0.0, 0.0, 0.0)
+    solids = []
+    for rng_m in np.linspace(1.0, 9.0, 12):
+        a = rng.uniform(-0.6, 0.6)
+        solids.extend(random_solids(rng, [np.array([0.3 + rng_m * math.cos(a), rng_m * math.sin(a), 1.6])]))
+    plant = Plant(robot, (), G, base_pose=pose, settle=0.0, solids=solids)
+    tally: dict = {}
+    bad: list[str] = []
+    for _ in range(60):
+        plant.boom_collider.set_tail(rng.uniform(cg.TIP_LENGTH, 1.0))
+        q = np.array([rng.uniform(-0.7, 0.7), rng.uniform(-0.05, 0.15), rng.uniform(1.2, 10.0)])
+        set_configuration(plant, pose, q)
+        bad += judge(plant, solids, pose, q, robot, tally, parts=("boom",))
+    assert not bad, "\n".join(bad)
+    assert min(tally["boom"]) >= 10, tally
+
+
+@pytest.mark.parametrize("lean_deg", [0.0, 30.0, 55.0])
+def test_the_boom_is_exempt_from_its_own_face_over_the_tail_only(lean_deg):
+    """A boom leaning ``lean_deg`` off a wall's inward normal with the pad on the wall: over the exempt
+    tail (own_face_tail) it may lie on the face being cleaned; pushed further in, so that the boom beyond
+    the tail reaches the face, it is a contact (a collision) again."""
+    from planner.solids import own_face_tail
+
+    robot = RobotParams()
+    beta = math.radians(lean_deg)
+    pivot = np.array([robot.mount[0], 0.0, robot.mount[2]])
+    face_x = pivot[0] + 4.0 * math.cos(beta)  # the pad on the wall's centre at 4 m of extension
+    wall = Panel(id="wall", center=np.array([face_x, 0.0, pivot[2] + 4.0 * math.sin(beta)]), width=3.0,
+                 height=2.0, azimuth=math.pi, tilt=math.pi / 2, structure_depth=0.3)
+    solids = [panel_solid(wall, 0)]
+    plant = Plant(robot, (wall,), G, settle=0.0, solids=solids)
+    clearance = 0.05
+    tail = float(own_face_tail(math.cos(beta), robot.boom_radius, clearance))
+    plant.set_cleaning_face(0, tail=tail)
+
+    def contacts_at(depth: float) -> set[str]:
+        # the pad ``depth`` behind the face plane, the boom leaning up by beta (pitch = beta)
+        ext = (face_x + depth - pivot[0]) / math.cos(beta)
+        set_configuration(plant, (0.0, 0.0, 0.0), np.array([0.0, beta, ext]))
+        m, d = plant.model, plant.data
+        names = set()
+        for g1, g2 in d.contact.geom[: d.ncon].tolist():
+            pair = {m.geom(g1).name, m.geom(g2).name}
+            if "solid0" in pair:
+                names |= pair - {"solid0"}
+        return names
+
+    assert contacts_at(0.0) == set()  # the pad on the face, the boom's tail over it: nothing touches
+    # push the pad in until the boom beyond the tail reaches the face plane: the cylinder ends at the
+    # tail's start (tail * cos(beta) in front of the plane on the axis), its end disk's lowest rim
+    # radius * sin(beta) nearer; beyond that push the cylinder touches
+    push = tail * math.cos(beta) - robot.boom_radius * math.sin(beta)
+    assert "boom" in contacts_at(push + 0.01)
+    assert "boom" not in contacts_at(max(0.0, push - 0.01))
+
+
 def test_the_boom_and_the_pad_touch_the_ground_when_they_reach_below_it():
     robot = RobotParams()
     rng = np.random.default_rng(3)
