@@ -34,7 +34,7 @@ robot:
   # the board is a solid down to the ground (its stand, spec/scenario.md *Solids*): the stowed boom
   # (yaw 0, pitch 0, shortest extension) stops 1 cm short of it, 0.25 m ahead of the pivot
   extension_limits: [0.23, 1.0]
-  # a thin rig boom: it runs 10-20 deg off the board, and a 5 cm capsule would lie on the face
+  # a thin rig boom: the stowed boom's tip stops 2 cm short of the board, closer than a 5 cm capsule
   boom_radius: 0.01
   tip_mass: 0.5
   wrist_alignment_deg: 80

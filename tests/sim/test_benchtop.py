@@ -62,26 +62,13 @@ def test_benchtop_2N_matches_the_paper_or_better(tmp_path):
     }
 
 
-#: forces at which the rig's boom leans on the board near the top of the stroke (the pad, 800 N/m, is
-#: pressed 6-12 mm into it while the boom runs 10 deg off the face: beyond the 5 cm at the pad that
-#: may touch the face, the 1 cm boom lies on it), measured with seed 1
-BOOM_ON_THE_BOARD = {
-    5.0: "the boom touches the board for 5.0 s (6.7 N through it): RMS 0.46 N, mean 4.73 N",
-    10.0: "the boom touches the board for 11.8 s (28.6 N through it): RMS 1.44 N, mean 8.94 N",
-}
-
-
 @pytest.mark.parametrize("force", [1.0, 5.0, 10.0])
-def test_benchtop_tracks_1_to_10_N(tmp_path, force, request):
-    """RMS |F - F_d| <= max(5 % of F_d, 0.1 N); the limit is raised above 10 N for the 10 N run. Where the
-    boom itself leans on the board the force is not the pad's alone: that is a collision, and it is
-    reported (a known gap at 5 and 10 N, strict: a fix turns it into a failure of this table)."""
+def test_benchtop_tracks_1_to_10_N(tmp_path, force):
+    """RMS |F - F_d| <= max(5 % of F_d, 0.1 N); the limit is raised above 10 N for the 10 N run; the boom
+    never touches the board (beyond the tail exempt from its own face, planner.solids.own_face_tail)."""
     sc = _scenario(tmp_path, force, max(10.0, 1.5 * force))
     plan = plan_scenario(sc, seed=0)
     m = simulate_plan(plan, sc, seed=1)
-    if force in BOOM_ON_THE_BOARD:
-        assert {(c["part"], c["solid"]) for c in m["collisions"]} == {("boom", "panel whiteboard")}
-        request.applymarker(pytest.mark.xfail(strict=True, reason=BOOM_ON_THE_BOARD[force]))
     assert m["collision_count"] == 0, m["collisions"]
     s = m["strokes"][0]
     assert s["events"][-1]["event"] == "done"  # lifted off cleanly (not aborted)
