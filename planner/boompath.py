@@ -1,18 +1,33 @@
-r"""Boom moves that keep the pad clear of the panels: direct, or around by a yaw detour.
+r"""Boom moves that keep the boom and pad clear of every solid: a joint-space planner.
 
-The runner moves the boom along straight lines in joint space (:class:`sim.motion.JointMove`).
-Such a line can sweep the pad through a face it is not meant to touch: on the benchtop, stowing
-from the top of the board (pitch 1.2 rad) to the level boom at 0.3 m of extension crosses the
-board's lower edge, and the deploy crosses it back. :func:`boom_waypoints` checks the pad's path
-against every face near the rover and, when the line is blocked, tries detours that turn the boom
-aside first (yaw at the current pitch), change pitch there and turn back, in order of the turn's
-size. The same waypoints drive the runner and the planner's time model (:mod:`planner.timing`).
+The runner moves the boom's servos along straight lines in joint space between waypoints
+(:class:`sim.motion.JointMove`); the boom itself sags under its weight (:mod:`planner.boomshape`).
+:func:`boom_waypoints` returns the servo waypoints of a move (target last) whose every
+configuration, with the sagging boom as a capsule of ``boom_radius`` and the pad square held square
+to the boom, keeps ``mission.clearance`` from the site's solids and the ground
+(:class:`planner.clearance.SiteModel`), trying in this order:
 
-Clearance: the pad centre may not come within the face rectangle grown by half the pad width plus
-:data:`CLEARANCE` (the region where the plant's contact law would start a contact) at a signed
-distance to the face plane between ``-DEPTH`` (behind it) and :data:`CLEARANCE` (in front of it).
-The boom's sag is not modelled here (it is a few centimetres where moves happen, the margin takes
-it); the end points themselves are not checked: they are the plan's.
+1. the straight joint line;
+2. cheap detours, the quickest first (:func:`planner.timing.path_time`): turn aside in yaw and
+   back (the benchtop board's lower edge), lift the boom first and lower it last, and the *ray
+   move* (:func:`ray_moves`): retract along the boom's own ray to the shortest extension, turn
+   there, extend along the target's ray. The planner assigns a stroke to a stance only when the
+   ray move to both its ends is clear (:mod:`planner.strokeclear`), so a move between two planned
+   strokes, or from and to stowed, always has this way;
+3. RRT-Connect (OMPL) in the 3-D real vector space ``[yaw, pitch, ext]`` inside the joint limits,
+   the collision model as validity checker, seeded and stopped after a fixed number of
+   iterations (deterministic), then shortcut;
+4. otherwise :class:`BoomPathError` (never the blocked direct line).
+
+Checking a joint line: it is sampled so that no point of the boom or pad moves more than
+:data:`SAMPLE_GAP` between two samples, and every sample is checked with the boom radius and the pad
+grown by half that gap, so the motion between samples is covered too.
+
+The faces a move leaves and goes to (a panel whose face is at most :data:`OWN_RANGE` in front of the
+pad at either end) are its *own*: the pad may touch them (on the way to and from a stroke), and so
+may the boom where it lies in front of their face plane (within ``boom_radius + clearance`` of the
+plane: see :mod:`planner.strokeclear`); a boom or pad centre that goes behind an own face's plane is
+checked against that panel like against any other.
 """
 
 from __future__ import annotations
@@ -22,104 +37,384 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wbc.kinematics import forward
-from wbc.params import RobotParams
+from control.errors import LunarsweepError
+from planner.boomshape import air_actual, air_pad, air_servo, boom_points
+from planner.clearance import SiteModel
 
-#: extra clearance of the pad around a face's contact region [m]
-CLEARANCE = 0.03
-#: depth behind a face plane that counts as inside the panel [m]
-DEPTH = 0.25
-#: joint-space samples per radian (or metre) of the largest joint change, at least :data:`MIN_SAMPLES`
-SAMPLES_PER_UNIT = 60
-MIN_SAMPLES = 8
-#: yaw detours tried, in this order [rad]
+#: largest displacement [m] of any point of the boom or pad between two checked samples of a move
+SAMPLE_GAP = 0.02
+#: largest deviation [m] of the pad from its ray during a ray move (waypoints are added until it holds)
+RAY_DEVIATION = 0.01
+#: an end of a move leaves or reaches a face when its pad is at most this far in front of it [m]
+OWN_RANGE = 0.15
+#: yaw detours tried [rad] (turn aside by this, change pitch and extension, turn back)
 DETOURS = (0.5, -0.5, 1.0, -1.0, 1.5, -1.5)
+#: RRT-Connect: iteration cap, range [rad or m], motion validation step [rad or m]
+RRT_ITERATIONS = 4000
+RRT_RANGE = 0.5
+RRT_RESOLUTION = 0.02
+#: seed of the RRT-Connect search (the same move always gives the same path)
+RRT_SEED = 12345
 
 
-def boom_reach_radius(robot: RobotParams, largest_panel: float) -> float:
-    """Ground distance [m] from the base within which a panel centre can be near the pad: the
-    mount offset, the longest extension and half the diagonal of a panel of ``largest_panel`` [m]
-    on a side, plus the clearance."""
-    return (float(np.linalg.norm(robot.mount)) + float(robot.extension_limits[1])
-            + largest_panel / math.sqrt(2.0) + 0.5 * robot.pad_width + CLEARANCE)
+class BoomPathError(LunarsweepError):
+    """No clear boom move was found between two configurations."""
 
 
-class FaceSet:
-    """The faces near one base pose, as arrays for vectorised clearance checks.
+def site_model(site) -> SiteModel:
+    """A :class:`SiteModel` from a model or a scenario (one model per scenario, cached on it)."""
+    if isinstance(site, SiteModel):
+        return site
+    cache = getattr(site, "__dict__", {}).get("_site_model")
+    if cache is None:
+        cache = SiteModel(site)
+        object.__setattr__(site, "_site_model", cache)  # (frozen dataclass: a cache, not state)
+    return cache
+
+
+class MoveChecker:
+    """Clearance of boom configurations and joint-space moves at one base pose.
 
     Args:
+        site: the site's collision model.
         base_pose: ``(x, y, yaw)`` [m, m, rad].
-        panels: the scenario's panels (:class:`planner.field.Panel`).
-        robot: for the boom's reach and the pad width.
+        own: panel indices the move leaves or reaches (their faces may be touched by the pad).
     """
 
-    def __init__(self, base_pose: Sequence[float], panels, robot: RobotParams) -> None:
-        self.base = np.asarray(base_pose, dtype=float)
-        self.robot = robot
-        panels = list(panels)
-        reach = boom_reach_radius(robot, max((max(p.width, p.height) for p in panels), default=0.0))
-        near = [
-            p for p in panels
-            if float(np.hypot(p.center[0] - self.base[0], p.center[1] - self.base[1])) <= reach
-        ]
-        grow = 0.5 * robot.pad_width + CLEARANCE
-        self.center = np.array([p.center for p in near], dtype=float).reshape(-1, 3)
-        self.n = np.array([p.normal for p in near], dtype=float).reshape(-1, 3)
-        self.u = np.array([p.u for p in near], dtype=float).reshape(-1, 3)
-        self.v = np.array([p.v for p in near], dtype=float).reshape(-1, 3)
-        self.hw = np.array([0.5 * p.width + grow for p in near], dtype=float)
-        self.hh = np.array([0.5 * p.height + grow for p in near], dtype=float)
-        self.ids = [p.id for p in near]
+    def __init__(self, site: SiteModel, base_pose: Sequence[float], own: Sequence[int] = ()) -> None:
+        self.site = site
+        sc = site.scenario
+        self.robot = sc.robot
+        self.gravity = float(sc.site.gravity)
+        self.base = np.asarray(base_pose, dtype=float).reshape(3)
+        self.own = np.array(sorted(set(int(o) for o in own)), dtype=np.int64)
+        self.lo = np.asarray(self.robot.joint_lower, dtype=float)
+        self.hi = np.asarray(self.robot.joint_upper, dtype=float)
+        self.calls = 0
 
-    def blocked(self, points: np.ndarray) -> np.ndarray:
-        """``(K,)`` bool: pad centre ``points`` (K, 3) in some face's keep-clear region."""
-        if len(self.ids) == 0:
-            return np.zeros(len(points), dtype=bool)
-        d = points[:, None, :] - self.center[None, :, :]  # (K, P, 3)
-        dist = np.einsum("kpi,pi->kp", d, self.n)
-        inside = (np.abs(np.einsum("kpi,pi->kp", d, self.u)) <= self.hw) & (
-            np.abs(np.einsum("kpi,pi->kp", d, self.v)) <= self.hh
-        )
-        return np.any(inside & (dist > -DEPTH) & (dist < CLEARANCE), axis=1)
+    def actual(self, q_servo: np.ndarray) -> np.ndarray:
+        """Actual joints (N, 3) of servo joints (N, 3), in the air."""
+        return air_actual(np.atleast_2d(q_servo), self.robot, self.gravity)
 
-    def segment_clear(
-        self, q_a: Sequence[float], q_b: Sequence[float], check_start: bool = False, check_end: bool = False
-    ) -> bool:
-        """The straight joint-space move ``q_a → q_b`` keeps the pad clear (its end points only
-        when asked: the plan's own points are where the pad is meant to be)."""
-        qa, qb = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
-        steps = max(MIN_SAMPLES, int(np.ceil(SAMPLES_PER_UNIT * float(np.max(np.abs(qb - qa))))))
-        s = np.linspace(0.0, 1.0, steps + 1)
-        s = s[(0 if check_start else 1) : (len(s) if check_end else len(s) - 1)]
-        q = qa[None, :] + s[:, None] * (qb - qa)[None, :]
-        pts = forward(np.broadcast_to(self.base, (len(q), 3)), q, self.robot)
-        return not bool(np.any(self.blocked(pts)))
+    def configs_clear(self, q_servo: np.ndarray, grow: float = 0.5 * SAMPLE_GAP,
+                      own: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(N,) bool and culprit codes: servo configurations (N, 3) whose boom and pad keep clear.
+
+        ``grow`` [m] is added to the boom radius and given to the pad as a radius; ``own`` (N, m)
+        panel indices per configuration (``-1`` padded; default: the checker's own panels).
+        """
+        q = self.actual(q_servo)
+        n = len(q)
+        self.calls += n
+        if own is None:
+            own = np.broadcast_to(self.own if len(self.own) else np.array([-1]), (n, max(1, len(self.own))))
+        own = np.asarray(own, dtype=np.int64).reshape(n, -1)
+        base = np.broadcast_to(self.base, (n, 3))
+        piv, tip = boom_points(base, q, self.robot)
+        pad = air_pad(base, q, self.robot)
+        r = self.robot.boom_radius + grow
+        ok_b, cul_b = self.site.clear(np.stack([piv, tip], axis=1), r, own=own)
+        ok_p, cul_p = self.site.clear(pad, grow, own=own)
+        ok = ok_b & ok_p
+        cul = np.where(ok_b, cul_p, cul_b)
+        for k in np.unique(own[own >= 0]).tolist():
+            rows = np.flatnonzero(np.any(own == k, axis=1) & ok)
+            if len(rows):
+                ok_o, cul_o = self._behind_own(k, piv[rows], tip[rows], pad[rows], r, grow)
+                ok[rows] = ok_o
+                cul[rows] = cul_o
+        return ok, cul
+
+    def _behind_own(self, k: int, piv, tip, pad, r, grow):
+        """The parts of the boom (and the pad) behind own panel ``k``'s face plane, against every solid."""
+        n = len(piv)
+        ok = np.ones(n, dtype=bool)
+        cul = np.full(n, -1, dtype=np.int64)
+        p = self.site.scenario.panels[k]
+        hp = (piv - p.center) @ p.normal
+        ht = (tip - p.center) @ p.normal
+        idx = np.flatnonzero((hp < 0.0) | (ht < 0.0))
+        if not len(idx):
+            return ok, cul
+        a, b = piv[idx], tip[idx]
+        ha, hb = hp[idx], ht[idx]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(ha * hb < 0.0, ha / (ha - hb), 0.0)
+        cross = a + t[:, None] * (b - a)
+        start = np.where((ha < 0.0)[:, None], a, cross)
+        end = np.where((hb < 0.0)[:, None], b, cross)
+        o1, c1 = self.site.clear(np.stack([start, end], axis=1), r)
+        pad_behind = hb < 0.0
+        o2, c2 = np.ones(len(idx), dtype=bool), np.full(len(idx), -1, dtype=np.int64)
+        if pad_behind.any():
+            o2[pad_behind], c2[pad_behind] = self.site.clear(pad[idx][pad_behind], grow)
+        ok[idx] = o1 & o2
+        cul[idx] = np.where(o1, c2, c1)
+        return ok, cul
+
+    def samples(self, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+        """Servo samples (n + 1, 3) of the line ``qa -> qb``, no boom or pad point moving more than
+        :data:`SAMPLE_GAP` between consecutive ones (first ``qa``, last ``qb``)."""
+        qa, qb = np.asarray(qa, dtype=float), np.asarray(qb, dtype=float)
+        e = max(qa[2], qb[2]) + self.robot.pad_width
+        d = np.abs(qb - qa)
+        n = max(1, math.ceil((e * (d[0] + 1.5 * d[1]) + 1.5 * d[2]) / SAMPLE_GAP))
+        while True:
+            s = np.linspace(0.0, 1.0, n + 1)[:, None]
+            q = qa + s * (qb - qa)
+            qa_ = self.actual(q)
+            base = np.broadcast_to(self.base, (len(q), 3))
+            pts = np.concatenate([boom_points(base, qa_, self.robot)[1][:, None, :],
+                                  air_pad(base, qa_, self.robot)], axis=1)
+            step = np.linalg.norm(np.diff(pts, axis=0), axis=2).max() if n > 0 else 0.0
+            if step <= SAMPLE_GAP or n > 100_000:
+                return q
+            n = math.ceil(n * step / SAMPLE_GAP * 1.1)
+
+    def path_clear(self, q_from: np.ndarray, waypoints: Sequence[np.ndarray]) -> bool:
+        """The moves ``q_from -> waypoints[0] -> ...`` are clear (``q_from`` itself not checked) and
+        inside the joint limits."""
+        qs, q = [], np.asarray(q_from, dtype=float)
+        for w in waypoints:
+            w = np.asarray(w, dtype=float)
+            if np.any(w < self.lo - 1e-9) or np.any(w > self.hi + 1e-9):
+                return False
+            qs.append(self.samples(q, w)[1:])
+            q = w
+        if not qs:
+            return True
+        ok, _ = self.configs_clear(np.vstack(qs))
+        return bool(ok.all())
 
 
-def boom_waypoints(
-    base_pose: Sequence[float], q_from: Sequence[float], q_to: Sequence[float], panels, robot: RobotParams
-) -> list[np.ndarray]:
-    """Joint waypoints from ``q_from`` to ``q_to`` (``q_to`` last, ``q_from`` not included).
+def own_panels(site: SiteModel, base_pose, q_servo: Sequence[np.ndarray]) -> list[int]:
+    """Panels whose face is at most :data:`OWN_RANGE` in front of the pad (and not behind it) at any of
+    the servo configurations ``q_servo``: the faces a move leaves or goes to."""
+    sc = site.scenario
+    q = air_actual(np.atleast_2d(np.asarray(q_servo, dtype=float)), sc.robot, float(sc.site.gravity))
+    _, tips = boom_points(np.broadcast_to(np.asarray(base_pose, dtype=float), (len(q), 3)), q, sc.robot)
+    grow = sc.robot.pad_width
+    reach = OWN_RANGE + grow
+    _, sj = site.near(tips - reach, tips + reach)
+    out = set()
+    for k in np.unique(site.panel_of[sj]).tolist():
+        if k < 0:
+            continue
+        p = sc.panels[k]
+        d = tips - p.center
+        h = d @ p.normal
+        inside = (np.abs(d @ p.u) <= 0.5 * p.width + grow) & (np.abs(d @ p.v) <= 0.5 * p.height + grow)
+        if np.any(inside & (h >= -0.01) & (h <= OWN_RANGE)):
+            out.add(int(k))
+    return sorted(out)
 
-    The direct line when it is clear; else the first clear detour of :data:`DETOURS`: turn by
-    ``dy`` at the start pitch and extension, move pitch and extension to the target's at that
-    yaw, turn back onto the target. When nothing is clear, the direct line (the runner's force
-    monitor then stops the move on contact).
+
+def moves_waypoints(site, base_pose: Sequence[float], legs: Sequence[tuple[np.ndarray, np.ndarray]]
+                    ) -> list[list[np.ndarray]]:
+    """:func:`boom_waypoints` of several moves at one base pose, their direct lines checked in one batch.
+
+    Args:
+        legs: ``(q_from, q_to)`` servo joint pairs.
+
+    Raises:
+        BoomPathError: as :func:`boom_waypoints`, for the first move that has no clear way.
     """
-    qa, qb = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
-    faces = FaceSet(base_pose, panels, robot)
-    if faces.segment_clear(qa, qb):
-        return [qb]
-    lo, hi = float(robot.joint_lower[0]), float(robot.joint_upper[0])
+    model = site_model(site)
+    chk = MoveChecker(model, base_pose)
+    owns = [own_panels(model, base_pose, [qa, qb]) for qa, qb in legs]
+    width = max([1] + [len(o) for o in owns])
+    rows, own_rows, ranges = [], [], []
+    n = 0
+    for (qa, qb), o in zip(legs, owns, strict=True):
+        q = chk.samples(qa, qb)[1:]
+        inside = bool(np.all(np.asarray(qb) >= chk.lo - 1e-9) and np.all(np.asarray(qb) <= chk.hi + 1e-9))
+        rows.append(q)
+        own_rows.append(np.broadcast_to(np.array(o + [-1] * (width - len(o)), dtype=np.int64), (len(q), width)))
+        ranges.append((n, n + len(q), inside))
+        n += len(q)
+    ok = np.zeros(0, dtype=bool)
+    if n:
+        ok, _ = chk.configs_clear(np.vstack(rows), own=np.vstack(own_rows))
+    out = []
+    for (qa, qb), o, (i0, i1, inside) in zip(legs, owns, ranges, strict=True):
+        if inside and bool(ok[i0:i1].all()):
+            out.append([np.asarray(qb, dtype=float)])
+        else:
+            out.append(boom_waypoints(base_pose, qa, qb, model, own=o))
+    return out
+
+
+def ray_moves(q_from: np.ndarray, q_to: np.ndarray, robot, gravity: float, via_stow: bool = False
+              ) -> list[np.ndarray]:
+    """The ray move ``q_from -> q_to`` (servo joints): retract along the boom's own ray to the shortest
+    extension, turn there onto the target's ray (``via_stow``: through the stowed boom, the way the
+    planner checks when a solid stands near the pivot), extend along it.
+
+    Along a ray the actual boom direction is held by servo waypoints (the pitch servo follows the
+    sag, which grows with the extension), as many as keep the pad within :data:`RAY_DEVIATION` of the
+    ray between them. Returns the waypoints (``q_to`` last).
+    """
+    e_min = float(robot.extension_limits[0])
+    qa = air_actual(np.asarray(q_from, dtype=float)[None], robot, gravity)[0]
+    qb = air_actual(np.asarray(q_to, dtype=float)[None], robot, gravity)[0]
+    out = _ray(qa, qa[2], e_min, robot, gravity)  # retract (excludes q_from itself)
+    if via_stow:
+        from planner.timing import stow_q
+
+        out.append(stow_q(robot))
+    out += _ray(qb, e_min, qb[2], robot, gravity, include_start=True)
+    out[-1] = np.asarray(q_to, dtype=float)
+    lo, hi = np.asarray(robot.joint_lower, dtype=float), np.asarray(robot.joint_upper, dtype=float)
+    out = [np.clip(w, lo, hi) for w in out]  # as the runner clips its aim (a standoff at a limit)
+    return _dedupe([np.asarray(q_from, dtype=float)] + out)[1:]
+
+
+def _ray(q_actual: np.ndarray, e0: float, e1: float, robot, gravity: float,
+         include_start: bool = False) -> list[np.ndarray]:
+    """Servo waypoints along the actual ray of ``q_actual`` from extension ``e0`` to ``e1``."""
+    if abs(e1 - e0) < 1e-12:
+        q = np.array([q_actual[0], q_actual[1], e0])
+        return [air_servo(q, robot, gravity)] if include_start else []
+    for n in range(1, 65):
+        es = np.linspace(e0, e1, n + 1)
+        wp = air_servo(np.column_stack([np.full(n + 1, q_actual[0]), np.full(n + 1, q_actual[1]), es]),
+                       robot, gravity)
+        if _ray_deviation(wp, q_actual[1], robot, gravity) <= RAY_DEVIATION:
+            break
+    out = list(wp) if include_start else list(wp[1:])
+    return out
+
+
+def _ray_deviation(wp: np.ndarray, pitch: float, robot, gravity: float) -> float:
+    """Largest distance [m] of the pad from the ray of pitch ``pitch`` between servo waypoints ``wp``."""
+    s = np.linspace(0.0, 1.0, 17)[1:-1, None]
+    dev = 0.0
+    for a, b in zip(wp[:-1], wp[1:], strict=True):
+        q = air_actual(a + s * (b - a), robot, gravity)
+        dev = max(dev, float(np.max(np.abs(np.sin(q[:, 1] - pitch)) * q[:, 2])))
+    return dev
+
+
+def _dedupe(path: list[np.ndarray]) -> list[np.ndarray]:
+    out = [path[0]]
+    for w in path[1:]:
+        if not np.allclose(w, out[-1], atol=1e-12, rtol=0.0):
+            out.append(w)
+    return out
+
+
+def _detours(qa: np.ndarray, qb: np.ndarray, robot, gravity: float) -> list[list[np.ndarray]]:
+    """Cheap detours ``qa -> qb`` (waypoint lists, ``qb`` last), in no particular order."""
+    lo, hi = np.asarray(robot.joint_lower, dtype=float), np.asarray(robot.joint_upper, dtype=float)
+    out = []
     for dy in DETOURS:
         w1 = np.array([qa[0] + dy, qa[1], qa[2]])
         w2 = np.array([qb[0] + dy, qb[1], qb[2]])
-        if not (lo <= w1[0] <= hi and lo <= w2[0] <= hi):
-            continue
-        if (
-            faces.segment_clear(qa, w1, check_end=True)
-            and faces.segment_clear(w1, w2)
-            and faces.segment_clear(w2, qb, check_start=True)
-        ):
-            return [w1, w2, qb]
-    return [qb]
+        if lo[0] <= w1[0] <= hi[0] and lo[0] <= w2[0] <= hi[0]:
+            out.append([w1, w2, qb])
+    top = min(hi[1], max(qa[1], qb[1]) + 0.6)
+    if top > max(qa[1], qb[1]) + 1e-6:
+        out.append([np.array([qa[0], top, qa[2]]), np.array([qb[0], top, qb[2]]), qb])
+    out.append(ray_moves(qa, qb, robot, gravity))
+    out.append(ray_moves(qa, qb, robot, gravity, via_stow=True))
+    return out
+
+
+def boom_waypoints(base_pose: Sequence[float], q_from: Sequence[float], q_to: Sequence[float],
+                   site, own: Sequence[int] | None = None) -> list[np.ndarray]:
+    """Servo waypoints of a clear boom move from ``q_from`` to ``q_to`` (``q_to`` last, ``q_from`` not
+    included).
+
+    Args:
+        base_pose: ``(x, y, yaw)`` [m, m, rad].
+        q_from, q_to: servo joints ``[yaw, pitch, ext]`` [rad, rad, m] (the encoders' side).
+        site: the :class:`planner.clearance.SiteModel`, or the scenario (its model is built once).
+        own: the panels the move leaves or reaches (default: found from the ends, :func:`own_panels`).
+
+    Raises:
+        BoomPathError: no clear move was found (the message names what blocks the direct line).
+    """
+    model = site_model(site)
+    robot = model.scenario.robot
+    gravity = float(model.scenario.site.gravity)
+    qa, qb = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
+    if own is None:
+        own = own_panels(model, base_pose, [qa, qb])
+    chk = MoveChecker(model, base_pose, own)
+    if chk.path_clear(qa, [qb]):
+        return [qb]
+    from planner.timing import path_time
+
+    cands = sorted(_detours(qa, qb, robot, gravity), key=lambda w: path_time(qa, w, robot))
+    for wp in cands:
+        if chk.path_clear(qa, wp):
+            return [np.asarray(w, dtype=float) for w in wp]
+    wp = _rrt(chk, qa, qb)
+    if wp is not None:
+        return wp
+    ok, cul = chk.configs_clear(chk.samples(qa, qb)[1:])
+    what = model.culprit_name(int(cul[np.argmin(ok)])) if not ok.all() else "a joint limit"
+    raise BoomPathError(f"no clear boom move from {np.round(qa, 4).tolist()} to {np.round(qb, 4).tolist()} at "
+                        f"base pose {np.round(np.asarray(base_pose, float), 3).tolist()}: the direct move "
+                        f"meets {what}, and no detour or searched path is clear")
+
+
+def _rrt(chk: MoveChecker, qa: np.ndarray, qb: np.ndarray) -> list[np.ndarray] | None:
+    """Seeded RRT-Connect in servo joint space, then a greedy shortcut; None when nothing is found."""
+    import ompl.base as ob
+    import ompl.geometric as og
+    import ompl.util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(RRT_SEED)
+    space = ob.RealVectorStateSpace(3)
+    b = ob.RealVectorBounds(3)
+    for i in range(3):
+        b.setLow(i, float(chk.lo[i]))
+        b.setHigh(i, float(chk.hi[i]))
+    space.setBounds(b)
+    si = ob.SpaceInformation(space)
+
+    def valid(s) -> bool:
+        return bool(chk.configs_clear(np.array([[s[0], s[1], s[2]]]))[0][0])
+
+    si.setStateValidityChecker(valid)
+    space.setup()
+    space.setLongestValidSegmentFraction(min(1.0, RRT_RESOLUTION / space.getMaximumExtent()))
+    si.setup()
+    start, goal = space.allocState(), space.allocState()
+    for i in range(3):
+        start[i], goal[i] = float(qa[i]), float(qb[i])
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(start, goal, 1e-9)
+    planner = og.RRTConnect(si)
+    planner.setRange(RRT_RANGE)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    count = [0]
+
+    def stop() -> bool:
+        count[0] += 1
+        return count[0] > RRT_ITERATIONS
+
+    planner.solve(ob.PlannerTerminationCondition(stop))
+    if not pdef.hasExactSolution():
+        return None
+    path = pdef.getSolutionPath()
+    pts = [np.array([path.getState(i)[j] for j in range(3)]) for i in range(path.getStateCount())]
+    pts[0], pts[-1] = qa.copy(), qb.copy()
+    # greedy shortcut, then the exact (fine) check of every leg
+    out, i = [pts[0]], 0
+    while i < len(pts) - 1:
+        j = len(pts) - 1
+        while j > i + 1 and not chk.path_clear(pts[i], [pts[j]]):
+            j -= 1
+        out.append(pts[j])
+        i = j
+    if not chk.path_clear(qa, out[1:]):
+        return None
+    return out[1:]
+
+
+__all__ = ["BoomPathError", "MoveChecker", "OWN_RANGE", "RAY_DEVIATION", "SAMPLE_GAP", "boom_waypoints",
+           "moves_waypoints", "own_panels", "ray_moves", "site_model"]

@@ -1,11 +1,14 @@
-"""Which candidate stance reaches which stroke, in whole or in part.
+"""Which candidate stance reaches which stroke, in whole or in part, clear of every solid.
 
 For every face, the candidates whose boom pivot lies within reach of the
 face are evaluated on every sample point (at most
 :data:`planner.coverage.SAMPLE_STEP` apart) of every lane of the face with
-:class:`planner.reach.ReachModel`. A lane reached at every sample point is
-reached *whole*; for a lane that no candidate reaches whole, the per-point
-masks of the candidates that reach part of it are kept so that the lane can
+:class:`planner.reach.ReachModel`, then for clearance (:mod:`planner.strokeclear`:
+the boom over the stroke, the pad, the ray move from stowed to both ends). A
+lane reached and clear at every sample point is reached *whole*; for a lane
+that no candidate reaches whole, the per-cell masks (a cell: the piece between
+two consecutive samples, reached and accessible at both, its boom and pad
+clear) of the candidates that reach part of it are kept so that the lane can
 be split into reachable pieces.
 """
 
@@ -17,9 +20,18 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from planner.clearance import SiteModel
 from planner.coverage import Lane, face_point, sample_params
 from planner.field import Scenario
 from planner.reach import ReachModel
+from planner.strokeclear import (
+    cells_clear,
+    envelope_clear,
+    lane_pad_cells,
+    strokes_clear,
+    swing_clear,
+    swing_paths_clear,
+)
 from wbc.kinematics import pivot_position
 
 #: largest number of point evaluations per vectorised batch
@@ -33,11 +45,15 @@ class ReachTable:
     Attributes:
         params: per lane, the along-axis sample coordinates (S,) [m].
         whole_cand, whole_lane, whole_margin: one entry per (candidate, lane)
-            pair reached whole, with the smallest margin at the mission
+            pair reached whole and clear, with the smallest margin at the mission
             force over the lane's samples [m].
-        partial: lane -> (candidate indices (n,), reachable mask (n, S))
+        partial: lane -> (candidate indices (n,), usable cells (n, S-1))
             for lanes that no candidate reaches whole.
         near: panel -> indices of the candidates evaluated for it.
+        pad_ok: per lane, (S-1,) cells where the seated pad keeps clear (any stance).
+        swing_ok: (M,) candidates where the boom can turn at its shortest extension.
+        reach_whole: how many (candidate, lane) pairs the reach alone gave whole
+            (before clearance), for the figures.
     """
 
     params: list[np.ndarray]
@@ -46,6 +62,9 @@ class ReachTable:
     whole_margin: np.ndarray
     partial: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     near: dict[int, np.ndarray] = field(default_factory=dict)
+    pad_ok: list[np.ndarray] = field(default_factory=list)
+    swing_ok: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    reach_whole: int = 0
 
 
 def lane_points(scenario: Scenario, lane: Lane, params: np.ndarray) -> np.ndarray:
@@ -72,7 +91,8 @@ def candidates_near(scenario: Scenario, poses: np.ndarray) -> dict[int, np.ndarr
 
 
 def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, model: ReachModel,
-                      progress: Callable[[str], None] | None = None) -> ReachTable:
+                      progress: Callable[[str], None] | None = None, site: SiteModel | None = None
+                      ) -> ReachTable:
     """Evaluate every lane against the candidates near its face.
 
     Args:
@@ -81,9 +101,13 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
         poses: collision-free candidate base poses (M, 3).
         model: the reachability model.
         progress: called with a one-line status now and then.
+        site: the collision model (built here when not given).
     """
+    site = SiteModel(scenario) if site is None else site
     params = [sample_params(-ln.half_length, ln.half_length) for ln in lanes]
     near = candidates_near(scenario, poses)
+    pad_ok, _ = lane_pad_cells(site, scenario, lanes, params)
+    swing_ok = swing_clear(site, scenario, poses)[0] if len(poses) else np.zeros(0, dtype=bool)
     by_panel: dict[int, list[int]] = {}
     for i, ln in enumerate(lanes):
         by_panel.setdefault(ln.panel, []).append(i)
@@ -93,6 +117,7 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
     partial: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     n_panels = len(scenario.panels)
     report_every = max(1, n_panels // 10)
+    reach_whole = 0
     for k, panel in enumerate(scenario.panels):
         lane_ids = by_panel.get(k, [])
         cands = near[k]
@@ -104,7 +129,7 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
         pts = np.stack([lane_points(scenario, lanes[i], s) for i in lane_ids])  # (L, S, 3)
         if len(cands) == 0:
             for i in lane_ids:
-                partial[i] = (np.zeros(0, dtype=np.int64), np.zeros((0, len(s)), dtype=bool))
+                partial[i] = (np.zeros(0, dtype=np.int64), np.zeros((0, len(s) - 1), dtype=bool))
             continue
         n_l, n_s = pts.shape[:2]
         lane_arr = np.asarray(lane_ids, dtype=np.int64)
@@ -123,22 +148,48 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
                                   with_margin=True)
             keep[sl] = np.all(code == 0, axis=1)
             mmin[sl] = m.min(axis=1)
+        reach_whole += int(keep.sum())
+        # clearance of the pairs reached whole: the turn at the shortest extension, the pad along the
+        # lane, then the face's envelope from each candidate, the lane's own pyramid where that fails
+        pad_whole = np.array([bool(pad_ok[i].all()) for i in lane_ids])
+        keep &= pad_whole[li]
+        for c in np.unique(cands[ci[keep & ~swing_ok[cands[ci]]]]).tolist():
+            rows = np.flatnonzero(keep & (cands[ci] == c))
+            ends = np.concatenate([pts[li[rows], 0], pts[li[rows], -1]])
+            ok = swing_paths_clear(site, scenario, poses[c], k, ends)
+            keep[rows] = ok[: len(rows)] & ok[len(rows):]
+        idx = np.flatnonzero(keep)
+        if len(idx):
+            uc, inv = np.unique(ci[idx], return_inverse=True)
+            env = envelope_clear(site, scenario, k, [lanes[i] for i in lane_ids], poses[cands[uc]])
+            rest = idx[~env[inv]]
+            if len(rest):
+                ok, _ = strokes_clear(site, scenario, k, poses[cands[ci[rest]]], pts[li[rest], 0],
+                                      pts[li[rest], -1])
+                keep[rest[~ok]] = False
         w_cand.append(cands[ci[keep]])
         w_lane.append(lane_arr[li[keep]])
         w_margin.append(mmin[keep])
         has_whole = np.zeros(n_l, dtype=bool)
         has_whole[li[keep]] = True
-        # pass 3: lanes that nobody reaches whole, every near candidate, every sample
+        # pass 3: lanes that nobody reaches whole, every near candidate, every sample, every cell
         for j in np.flatnonzero(~has_whole):
+            lane = int(lane_arr[j])
             ok_rows = []
             for b0 in range(0, len(cands), block):
                 cb = cands[b0:b0 + block]
                 code = model.check(poses[cb][:, None, :], pts[j][None], panel.normal)
                 ok_rows.append(code == 0)
             ok = np.concatenate(ok_rows, axis=0)
-            some = ok[:, :-1] & ok[:, 1:]
-            rows = np.flatnonzero(some.any(axis=1))
-            partial[int(lane_arr[j])] = (cands[rows], ok[rows])
+            cell = ok[:, :-1] & ok[:, 1:] & pad_ok[lane][None, :]
+            rows = np.flatnonzero(cell.any(axis=1))
+            for r in rows.tolist():
+                c_ok, _, p_ok, _ = cells_clear(site, scenario, k, poses[cands[r]], pts[j])
+                if not swing_ok[cands[r]]:
+                    p_ok &= swing_paths_clear(site, scenario, poses[cands[r]], k, pts[j])
+                cell[r] &= c_ok & p_ok[:-1] & p_ok[1:]
+            rows = np.flatnonzero(cell.any(axis=1))
+            partial[lane] = (cands[rows], cell[rows])
     cat = np.concatenate
     return ReachTable(
         params=params,
@@ -147,4 +198,7 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
         whole_margin=cat(w_margin) if w_margin else np.zeros(0),
         partial=partial,
         near=near,
+        pad_ok=pad_ok,
+        swing_ok=swing_ok,
+        reach_whole=reach_whole,
     )

@@ -28,11 +28,13 @@ profile: a ramp of one period leaves that mode at rest), plus
 :data:`MOVE_OVERHEAD` for the final servo correction.
 
 Per stance (part of ``mission_time`` only): deploy from the stowed boom
-:data:`STOW_Q` to the first stroke's standoff (one move), stow after the last one
-in two moves, as the runner does: the extension retracts first (a long boom is
-not swung), then yaw and pitch return (:func:`stow_time`). A move that would
-sweep the pad through a face goes around it by a yaw detour
-(:mod:`planner.boompath`), here and in the runner alike.
+(:func:`stow_q`) to the first stroke's standoff, stow after the last one, as the
+runner does: the extension retracts first (a long boom is not swung), then yaw and
+pitch return (:func:`stow_waypoints`). Given the site (its collision model or the
+scenario), every move, the ones between strokes included, is the clear one of
+:func:`planner.boompath.boom_waypoints` between the servo joints of the standoffs
+(the aim of the runner: the sagging boom's pad on the standoff point), here and in
+the runner alike; without it, straight lines.
 
 Drives: ``drive_time = Σ length / robot.max_speed``.
 ``mission_time = drive_time + sweep_time + Σ (deploy + stow)``.
@@ -46,7 +48,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from control.stiffness import rrp_tip_jacobian, task_stiffness
-from planner.boompath import boom_waypoints
 from wbc.kinematics import inverse
 from wbc.params import RobotParams
 
@@ -62,13 +63,43 @@ LIFT_SPEED = 0.05
 MOVE_OVERHEAD = 0.2
 #: bounds of a move's speed ramps [s] (one bending period, clipped)
 MOVE_RAMP_LIMITS = (0.5, 8.0)
-#: boom pose while driving: yaw 0, pitch 0, extension at its lower limit (filled in per robot)
+#: boom pose while driving: yaw 0, pitch 0, extension at its lower limit (filled in per robot; see stow_q)
 STOW_Q = (0.0, 0.0, None)
 
 
+def _stowed_inside(robot: RobotParams, yaw: float) -> bool:
+    """The boom (a capsule of ``boom_radius``) and the pad square at yaw ``yaw``, pitch 0 and the
+    shortest extension lie inside the footprint rectangle, seen from above."""
+    e = float(robot.extension_limits[0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    mx, my = robot.mount[0], robot.mount[1]
+    h = 0.5 * robot.pad_width
+    pts = [(mx + dx, my + dy) for dx, dy in ((robot.boom_radius * -s, robot.boom_radius * c),
+                                             (-robot.boom_radius * -s, -robot.boom_radius * c))]
+    tip = (mx + e * c, my + e * s)
+    pts += [(tip[0] + k * h * -s, tip[1] + k * h * c) for k in (-1.0, 1.0)]
+    hl, hw = 0.5 * robot.footprint[0], 0.5 * robot.footprint[1]
+    return all(abs(x) <= hl and abs(y) <= hw for x, y in pts)
+
+
 def stow_q(robot: RobotParams) -> np.ndarray:
-    """The stowed boom joints ``[yaw, pitch, ext]`` [rad, rad, m]."""
-    return np.array([STOW_Q[0], STOW_Q[1], robot.extension_limits[0]])
+    """The stowed boom joints ``[yaw, pitch, ext]`` [rad, rad, m] (servo side; the boom at pitch 0 sags
+    a little at the shortest extension).
+
+    Yaw 0, pitch 0, the shortest extension (:data:`STOW_Q`), when the boom and pad then lie inside the
+    rover's footprint seen from above: inside it they keep the footprint's clearance from every solid
+    (solids reach the ground). Otherwise, when it fits, the boom is stowed folded back (yaw as close to
+    180 deg as the yaw limits allow): the benchtop rig's shortest boom reaches past the board's plane,
+    under the board, where the board's supports are a solid.
+    """
+    e = float(robot.extension_limits[0])
+    if _stowed_inside(robot, STOW_Q[0]):
+        return np.array([STOW_Q[0], STOW_Q[1], e])
+    lo, hi = robot.yaw_limits
+    back = hi if abs(math.pi - hi) <= abs(-math.pi - lo) else lo
+    if _stowed_inside(robot, back):
+        return np.array([back, STOW_Q[1], e])
+    return np.array([STOW_Q[0], STOW_Q[1], e])
 
 
 def boom_period(robot: RobotParams, ext: float) -> float:
@@ -122,33 +153,36 @@ def path_time(q_from: Sequence[float], waypoints: Sequence[Sequence[float]], rob
     return t
 
 
-def stow_waypoints(
-    q_from: Sequence[float], robot: RobotParams, base_pose=None, panels=()
-) -> list[np.ndarray]:
-    """Waypoints of the stow from ``q_from``: retract the extension, then return yaw and pitch,
-    each leg around the faces of ``panels`` (:func:`planner.boompath.boom_waypoints`; none given:
-    straight)."""
+def stow_waypoints(q_from: Sequence[float], robot: RobotParams, base_pose=None, site=None) -> list[np.ndarray]:
+    """Waypoints of the stow from ``q_from`` (servo joints): retract the extension, then return yaw and
+    pitch; with ``site`` (collision model or scenario) and ``base_pose``, when those two moves are not
+    clear, the clear move of :func:`planner.boompath.boom_waypoints` instead."""
     q0 = np.asarray(q_from, dtype=float)
     stow = stow_q(robot)
-    retracted = np.array([q0[0], q0[1], stow[2]])
-    if base_pose is None or not panels:
-        return [retracted, stow]
-    legs = boom_waypoints(base_pose, q0, retracted, panels, robot)
-    return legs + boom_waypoints(base_pose, retracted, stow, panels, robot)
+    two = [np.array([q0[0], q0[1], stow[2]]), stow]
+    if base_pose is None or site is None:
+        return two
+    from planner.boompath import MoveChecker, boom_waypoints, own_panels, site_model
+
+    model = site_model(site)
+    chk = MoveChecker(model, base_pose, own_panels(model, base_pose, [q0]))
+    if chk.path_clear(q0, two):
+        return two
+    return boom_waypoints(base_pose, q0, stow, model)
 
 
-def deploy_waypoints(
-    q_to: Sequence[float], robot: RobotParams, base_pose=None, panels=()
-) -> list[np.ndarray]:
-    """Waypoints of the deploy from the stowed boom to ``q_to`` (around the faces of ``panels``)."""
-    if base_pose is None or not panels:
+def deploy_waypoints(q_to: Sequence[float], robot: RobotParams, base_pose=None, site=None) -> list[np.ndarray]:
+    """Waypoints of the deploy from the stowed boom to ``q_to`` (servo joints; clear ones with ``site``)."""
+    if base_pose is None or site is None:
         return [np.asarray(q_to, dtype=float)]
-    return boom_waypoints(base_pose, stow_q(robot), q_to, panels, robot)
+    from planner.boompath import boom_waypoints
+
+    return boom_waypoints(base_pose, stow_q(robot), q_to, site)
 
 
-def stow_time(q_from: Sequence[float], robot: RobotParams, base_pose=None, panels=()) -> float:
+def stow_time(q_from: Sequence[float], robot: RobotParams, base_pose=None, site=None) -> float:
     """Time [s] to stow from ``q_from`` along :func:`stow_waypoints`."""
-    return path_time(q_from, stow_waypoints(q_from, robot, base_pose, panels), robot)
+    return path_time(q_from, stow_waypoints(q_from, robot, base_pose, site), robot)
 
 
 def standoff_joints(base_pose: Sequence[float], point: Sequence[float], normal: Sequence[float],
@@ -182,7 +216,7 @@ def stroke_time(length: float, speed: float, release: float = 0.0) -> float:
 
 
 def stance_times(
-    strokes: Sequence[tuple], robot: RobotParams, base_pose=None, panels=()
+    strokes: Sequence[tuple], robot: RobotParams, base_pose=None, site=None
 ) -> tuple[float, float]:
     """``(sweep, deploy_and_stow)`` times [s] of one stance.
 
@@ -192,22 +226,39 @@ def stance_times(
             ``q_end`` (0 when left out) and the standoffs the :func:`standoff_joints` before the
             approach and after the lift-off (``q_start``/``q_end`` when left out).
         robot: for the joint rate limits and the stowed extension.
-        base_pose: the stance ``(x, y, yaw)``; with ``panels``, the deploy and the stow go around
-            the faces as the runner's do (:func:`deploy_waypoints`, :func:`stow_waypoints`).
-        panels: the scenario's panels.
+        base_pose: the stance ``(x, y, yaw)``; with ``site``, every boom move is the clear one the
+            runner makes (:func:`planner.boompath.boom_waypoints`, between the standoffs' servo joints).
+        site: the collision model (:class:`planner.clearance.SiteModel`) or the scenario.
     """
     if not strokes:
         return 0.0, 0.0
     sweep = 0.0
-    for i, row in enumerate(strokes):
+    for row in strokes:
         length, speed, q0 = row[0], row[1], row[2]
         release = float(row[4]) if len(row) > 4 else 0.0
         sweep += stroke_time(length, speed, release) + align_time(robot, float(q0[2]))
-        if i > 0:
-            sweep += boom_move_time(strokes[i - 1][3], q0, robot)
     first, last = strokes[0], strokes[-1]
     q_deploy = first[5] if len(first) > 5 else first[2]
     q_stow_from = last[6] if len(last) > 6 else last[3]
     stow = stow_q(robot)
-    deploy = path_time(stow, deploy_waypoints(q_deploy, robot, base_pose, panels), robot)
-    return sweep, deploy + stow_time(q_stow_from, robot, base_pose, panels)
+    if base_pose is None or site is None:
+        for i in range(1, len(strokes)):
+            sweep += boom_move_time(strokes[i - 1][3], strokes[i][2], robot)
+        deploy = path_time(stow, [np.asarray(q_deploy, dtype=float)], robot)
+        return sweep, deploy + stow_time(q_stow_from, robot)
+    from planner.boompath import moves_waypoints, site_model
+    from planner.boomshape import air_servo
+
+    model = site_model(site)
+    g = float(model.scenario.site.gravity)
+
+    def servo(q):  # the runner's aim: the sag model's servo joints, clipped to the limits
+        return np.clip(air_servo(np.asarray(q, dtype=float), robot, g), robot.joint_lower, robot.joint_upper)
+
+    ends = [(servo(r[5] if len(r) > 5 else r[2]), servo(r[6] if len(r) > 6 else r[3])) for r in strokes]
+    legs = [(stow, ends[0][0])] + [(ends[i - 1][1], ends[i][0]) for i in range(1, len(ends))]
+    paths = moves_waypoints(model, base_pose, legs)
+    deploy = path_time(stow, paths[0], robot)
+    for (qa, _), wp in zip(legs[1:], paths[1:], strict=True):
+        sweep += path_time(qa, wp, robot)
+    return sweep, deploy + stow_time(ends[-1][1], robot, base_pose, model)

@@ -51,7 +51,7 @@ from control.stroke import Stroke
 from control.stroke_controller import StrokeController
 from control.tangential import TangentialGains
 from planner import timing
-from planner.boompath import boom_waypoints
+from planner.boompath import BoomPathError, boom_waypoints
 from planner.coverage import coverage_areas
 from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
 from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, inverse_jacobian
@@ -162,7 +162,8 @@ class MissionRunner:
         self.strokes = {s["id"]: s for s in plan.get("strokes", [])}
         start = scenario.site.start
         self.plant = Plant(
-            self.robot, scenario.panels, self.gravity, self.pert, config or PlantConfig(), base_pose=start
+            self.robot, scenario.panels, self.gravity, self.pert, config or PlantConfig(), base_pose=start,
+            q0=timing.stow_q(self.robot),
         )
         self.sensors = SensorSuite(self.plant, self.mission.tangential_rate, seed)
         self.sag = SagModel(self.robot, self.gravity)  # nominal: what the controller assumes
@@ -387,8 +388,11 @@ class MissionRunner:
         straight, or by the yaw detour of :func:`planner.boompath.boom_waypoints` (given as
         ``waypoints``, or found here from the encoders and odometry)."""
         if waypoints is None:
-            waypoints = boom_waypoints(self.readings.base, self.readings.q, q_target, self.scenario.panels,
-                                       self.robot)
+            try:
+                waypoints = boom_waypoints(self.readings.base, self.readings.q, q_target, self.scenario)
+            except BoomPathError as exc:
+                self._event("no_clear_move", f"{phase}: {exc}")
+                return False
         y0, y1 = float(self.readings.q[0]), float(q_target[0])
         aside = [float(w[0]) for w in waypoints[:-1] if abs(w[0] - y0) > 1e-9 and abs(w[0] - y1) > 1e-9]
         if aside:
@@ -808,7 +812,10 @@ class MissionRunner:
                 self.cur = None
                 self.stroke_index = -1
                 self._event("stow", "retract the extension, then yaw and pitch")
-                legs = timing.stow_waypoints(self.readings.q, r, self.readings.base, self.scenario.panels)
+                try:
+                    legs = timing.stow_waypoints(self.readings.q, r, self.readings.base, self.scenario)
+                except BoomPathError:
+                    legs = None  # _move_around reports it
                 self._move_around("stow", stow, legs)
                 self._account(todo, stance["pose"])
             last = next((d for d in drives if d.get("to") == "start"), None)
@@ -832,7 +839,7 @@ class MissionRunner:
             items.append((ln, float(s.get("speed", self.mission.sweep_speed)), s["q_start"], s["q_end"],
                           release, timing.standoff_joints(base, s["start"], normal, self.robot),
                           timing.standoff_joints(base, s["end"], normal, self.robot)))
-        sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario.panels)
+        sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario)
         self.planned_time += sweep + deploy
 
     # ------------------------------------------------------------------ results

@@ -1,0 +1,249 @@
+r"""One collision model of the site: the solids of ``spec/scenario.md`` and the ground, for the boom and pad.
+
+Built once per scenario (:class:`SiteModel`) from :func:`planner.solids.site_solids`; the planner's
+stroke checks (:mod:`planner.strokeclear`), its boom moves (:mod:`planner.boompath`) and the time
+model all query it. The simulator builds its MuJoCo geometry from the same solids.
+
+A query shape is the convex hull of a few points (a boom segment: 2 points; the boom over a whole
+stroke: the pyramid from the pivot over the stroke; a pad: its 4 corners) swept by a sphere of
+``radius`` (the boom capsule's ``boom_radius``, 0 for a pad square). :meth:`SiteModel.clear` says,
+for many shapes at once, whether each keeps at least ``need`` (``mission.clearance``) from every
+solid and from the ground plane ``z = 0``, and names the first solid that it does not keep clear.
+
+Why ``coal`` and how it is used: coal (the collision library Pinocchio's ``GeometryModel`` uses; it
+comes with ``pin``) computes exact distances between convex shapes (GJK, EPA for penetration),
+including hulls of points swept by a sphere (``setSweptSphereRadius``): a capsule is the hull of
+two points swept by its radius, the boom over a stroke the hull of five. Its Python calls cost a few
+microseconds each, so most shapes are decided before coal is asked, in vectorised numpy, by two
+conservative tests that can only prove clearance, never deny it:
+
+1. bounding boxes: the shape's box grown by ``radius + need`` does not meet the solid's box
+   (an STR-tree over the solids' ground boxes, then the heights);
+2. a face plane of the solid with every point of the shape at least ``radius + need`` outside it
+   (a separating plane: the whole swept shape is then at least ``need`` from the solid).
+
+Only the (shape, solid) pairs that pass neither go to coal. Shapes with at most
+:data:`MAX_POINTS` points are given to coal without triangles: coal's support function scans the
+points of such small hulls, so no hull needs to be built.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+from planner.field import Scenario
+from planner.solids import Solid, site_solids
+
+#: culprit code of the ground plane ``z = 0`` (solid indices are >= 0)
+GROUND = -2
+#: culprit code of a shape that keeps clear
+NONE = -1
+#: largest number of points of a query shape (coal scans the points of hulls this small)
+MAX_POINTS = 32
+#: distance kept beyond the clearance by default [m] (plan numbers are rounded to 1e-6 m)
+SAFETY = 1e-4
+#: (shape, solid) pairs per vectorised plane-test batch (memory: pairs x points x planes floats)
+PLANE_BATCH = 40_000
+
+
+def _coal():
+    import coal
+
+    return coal
+
+
+def _convex(coal, points: np.ndarray, radius: float = 0.0):
+    """A coal convex of at most :data:`MAX_POINTS` points (no triangles: see the module docstring)."""
+    v = coal.StdVec_Vec3s()
+    for p in points:
+        v.append(p)
+    c = coal.Convex(v, coal.StdVec_Triangle())
+    if radius > 0.0:
+        c.setSweptSphereRadius(float(radius))
+    return c
+
+
+def _planes(solid: Solid) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct outward face planes ``(normals (F, 3), offsets (F,))`` of a convex piece."""
+    v, f = solid.vertices, solid.faces
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    n = np.cross(b - a, c - a)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    off = np.einsum("ij,ij->i", n, a)
+    key = np.round(np.column_stack([n, off]), 9)
+    _, first = np.unique(key, axis=0, return_index=True)
+    first = np.sort(first)
+    return n[first], off[first]
+
+
+class SiteModel:
+    """The site's solids and ground as one collision model (built once per scenario).
+
+    Args:
+        scenario: the validated scenario; its robot gives ``boom_radius`` and ``pad_width``,
+            its mission ``clearance``.
+        safety: kept beyond the clearance by default [m], so that numbers rounded for the plan file
+            still keep it (the plan's own re-check uses 0).
+
+    Attributes:
+        solids: the convex pieces (:class:`planner.solids.Solid`), panels first in scenario order.
+        panel_of: (S,) panel index of each piece, ``-1`` for keep-out prisms.
+        clearance: ``mission.clearance`` [m].
+        need: the distance :meth:`clear` keeps by default, ``clearance + safety`` [m].
+        boom_radius: ``robot.boom_radius`` [m].
+        pad_width: ``robot.pad_width`` [m].
+    """
+
+    def __init__(self, scenario: Scenario, safety: float = SAFETY) -> None:
+        self.scenario = scenario
+        self.solids: tuple[Solid, ...] = site_solids(scenario)
+        self.clearance = float(scenario.mission.clearance)
+        self.need = self.clearance + float(safety)
+        self.boom_radius = float(scenario.robot.boom_radius)
+        self.pad_width = float(scenario.robot.pad_width)
+        n = len(self.solids)
+        self.panel_of = np.array([s.index if s.kind == "panel" else -1 for s in self.solids], dtype=np.int64)
+        self.names = tuple(s.name for s in self.solids)
+        self.lower = np.array([s.lower for s in self.solids], dtype=float).reshape(n, 3)
+        self.upper = np.array([s.upper for s in self.solids], dtype=float).reshape(n, 3)
+        planes = [_planes(s) for s in self.solids]
+        f_max = max((len(p[1]) for p in planes), default=1)
+        self.normals = np.zeros((n, f_max, 3))
+        self.offsets = np.zeros((n, f_max))
+        for i, (nn, off) in enumerate(planes):
+            k = len(off)
+            # pad with copies of the first plane: harmless for a maximum over planes
+            self.normals[i, :k], self.offsets[i, :k] = nn, off
+            self.normals[i, k:], self.offsets[i, k:] = nn[0], off[0]
+        boxes = shapely.box(self.lower[:, 0], self.lower[:, 1], self.upper[:, 0], self.upper[:, 1])
+        self._tree = shapely.STRtree(boxes) if n else None
+        self._convex = [None] * n  # coal shapes, made when first needed
+        #: counters of the last queries (shapes, pairs after boxes, pairs after planes = coal calls)
+        self.stats = {"shapes": 0, "box_pairs": 0, "coal_calls": 0}
+
+    # ------------------------------------------------------------------ helpers
+    def solid_convex(self, i: int):
+        """The coal shape of solid ``i``."""
+        c = self._convex[i]
+        if c is None:
+            c = _convex(_coal(), self.solids[i].vertices)
+            self._convex[i] = c
+        return c
+
+    def culprit_name(self, code: int) -> str:
+        """A culprit code of :meth:`clear` as words (``"panel A-02"``, ``"the ground"``)."""
+        if code == GROUND:
+            return "the ground"
+        if code < 0:
+            return "nothing"
+        return self.names[int(code)]
+
+    def near(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pairs ``(query, solid)`` whose axis-aligned boxes overlap; ``lo``/``hi`` (N, 3) [m]."""
+        lo = np.atleast_2d(np.asarray(lo, dtype=float))
+        hi = np.atleast_2d(np.asarray(hi, dtype=float))
+        if self._tree is None or len(lo) == 0:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        qi, sj = self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]), predicate="intersects")
+        keep = (lo[qi, 2] <= self.upper[sj, 2]) & (hi[qi, 2] >= self.lower[sj, 2])
+        return qi[keep].astype(np.int64), sj[keep].astype(np.int64)
+
+    # ------------------------------------------------------------------ the query
+    def clear(self, shapes: np.ndarray, radius, need: float | None = None, own: np.ndarray | None = None,
+              ground: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Which shapes keep ``need`` from every solid (but their own panels') and from the ground.
+
+        Args:
+            shapes: (N, K, 3) points [m]; shape ``i`` is the convex hull of ``shapes[i]`` swept
+                by a sphere of ``radius[i]``. ``K <= MAX_POINTS``.
+            radius: sweep radius [m], scalar or (N,).
+            need: the distance to keep [m] (default :attr:`need`).
+            own: (N,) or (N, m) panel indices whose solids shape ``i`` may touch (``-1``: none).
+            ground: also keep ``need`` from the ground plane ``z = 0``.
+
+        Returns:
+            ``(ok (N,) bool, culprit (N,) int)``: the culprit is the index of the first solid
+            (lowest index) closer than ``need``, :data:`GROUND`, or :data:`NONE`.
+        """
+        pts = np.asarray(shapes, dtype=float)
+        if pts.ndim == 2:
+            pts = pts[:, None, :]
+        n_shapes, k = pts.shape[:2]
+        if k > MAX_POINTS:
+            raise ValueError(f"a query shape has at most {MAX_POINTS} points, got {k}")
+        need = self.need if need is None else float(need)
+        rad = np.broadcast_to(np.asarray(radius, dtype=float), (n_shapes,))
+        reach = rad + need
+        culprit = np.full(n_shapes, NONE, dtype=np.int64)
+        self.stats["shapes"] += n_shapes
+        if n_shapes == 0:
+            return np.ones(0, dtype=bool), culprit
+        if ground:
+            culprit[pts[:, :, 2].min(axis=1) - rad < need] = GROUND
+        lo = pts.min(axis=1) - reach[:, None]
+        hi = pts.max(axis=1) + reach[:, None]
+        qi, sj = self.near(lo, hi)
+        if own is not None and len(qi):
+            own = np.asarray(own, dtype=np.int64).reshape(n_shapes, -1)
+            mine = np.any(own[qi] == self.panel_of[sj][:, None], axis=1) & (self.panel_of[sj] >= 0)
+            qi, sj = qi[~mine], sj[~mine]
+        self.stats["box_pairs"] += len(qi)
+        if len(qi):
+            # 2. a separating face plane with every point beyond radius + need
+            keep = np.zeros(len(qi), dtype=bool)
+            for b0 in range(0, len(qi), PLANE_BATCH):
+                sl = slice(b0, b0 + PLANE_BATCH)
+                p, s = pts[qi[sl]], sj[sl]
+                dist = np.einsum("pkd,pfd->pkf", p, self.normals[s]) - self.offsets[s][:, None, :]
+                keep[sl] = dist.min(axis=1).max(axis=1) < reach[qi[sl]]
+            qi, sj = qi[keep], sj[keep]
+        if len(qi):
+            order = np.lexsort((sj, qi))
+            qi, sj = qi[order], sj[order]
+            coal = _coal()
+            req, res = coal.DistanceRequest(), coal.DistanceResult()
+            eye = coal.Transform3s()
+            self.stats["coal_calls"] += len(qi)
+            last, shape = -1, None
+            for i, j in zip(qi.tolist(), sj.tolist(), strict=True):
+                if culprit[i] >= 0:
+                    continue  # already blocked by a solid of lower index
+                if i != last:
+                    shape = _convex(coal, pts[i], rad[i])
+                    last = i
+                res.clear()
+                d = coal.distance(shape, eye, self.solid_convex(j), eye, req, res)
+                if d < need:
+                    culprit[i] = j
+        return culprit == NONE, culprit
+
+    def distance(self, points: np.ndarray, radius: float = 0.0, own=(), ground: bool = True) -> tuple[float, int]:
+        """Exact clearance [m] of one shape (hull of ``points`` swept by ``radius``) and its nearest solid.
+
+        The smallest distance to any solid not of the panels ``own`` (and to the ground), with the
+        index of that solid (:data:`GROUND` for the ground, :data:`NONE` when there is nothing).
+        Negative when the shape penetrates a solid. For messages and tests; slow.
+        """
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        best, who = math.inf, NONE
+        if ground:
+            best, who = float(pts[:, 2].min() - radius), GROUND
+        coal = _coal()
+        req, res = coal.DistanceRequest(), coal.DistanceResult()
+        eye = coal.Transform3s()
+        shape = _convex(coal, pts, radius)
+        own_set = {int(o) for o in own}
+        for j in range(len(self.solids)):
+            if self.panel_of[j] >= 0 and int(self.panel_of[j]) in own_set:
+                continue
+            res.clear()
+            d = float(coal.distance(shape, eye, self.solid_convex(j), eye, req, res))
+            if d < best:
+                best, who = d, j
+        return best, who
+
+
+__all__ = ["GROUND", "MAX_POINTS", "NONE", "SAFETY", "SiteModel"]

@@ -1,0 +1,285 @@
+"""The plan dict from the chosen stances: strokes, stances, drives, summary, all re-checked.
+
+:func:`build_plan` turns the selection (stances in tour order, their strokes, the drive legs) into the
+plan of ``spec/plan.md`` and verifies it from its own rounded numbers before it is returned.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+
+from control.errors import LunarsweepError
+from planner import __version__
+from planner.assign import Piece, order_strokes
+from planner.boompath import BoomPathError
+from planner.clearance import SiteModel
+from planner.collision import FootprintChecker
+from planner.coverage import SAMPLE_STEP, coverage_areas, face_point, stroke_rect
+from planner.field import Scenario
+from planner.planfile import DECIMALS, FORMAT, clean_number, make_ids, rnd
+from planner.reach import ReachModel
+from planner.reachtable import ReachTable
+from planner.strokeclear import cells_clear, strokes_clear, swing_clear, swing_paths_clear
+from planner.timing import release_distance, stance_times, standoff_joints
+from wbc.kinematics import inverse, wrap_angle
+
+#: spacing of the final per-stroke verification [m]
+VERIFY_STEP = 0.01
+
+
+class NoPlanError(LunarsweepError):
+    """No plan can be made for this scenario (the CLI exits with 1); the message says why."""
+
+
+def continuous_yaw(path: np.ndarray, yaw0: float) -> np.ndarray:
+    """The path with its yaw unwrapped and shifted by whole turns to start exactly at ``yaw0``."""
+    p = np.array(path, dtype=float)
+    yaw = np.unwrap(p[:, 2])
+    yaw += 2.0 * math.pi * round((yaw0 - yaw[0]) / (2.0 * math.pi))
+    yaw[0] = yaw0
+    p[:, 2] = yaw
+    return p
+
+
+def _clear_from_numbers(scenario: Scenario, exact: SiteModel, pose: np.ndarray, geo: list) -> np.ndarray:
+    """(G,) bool: each stroke ``(piece, lane, panel, start, end)`` of ``geo`` is clear from ``pose`` (the
+    rounded numbers, no safety distance), and the boom can turn at its shortest extension there."""
+    out = np.zeros(len(geo), dtype=bool)
+    if not geo:
+        return out
+    swing = bool(swing_clear(exact, scenario, pose[None])[0][0])
+    by_panel: dict[int, list[int]] = {}
+    for gi, (_p, ln, _panel, _pa, _pb) in enumerate(geo):
+        by_panel.setdefault(ln.panel, []).append(gi)
+    for k, idx in by_panel.items():
+        t0 = np.array([geo[i][3] for i in idx])
+        t1 = np.array([geo[i][4] for i in idx])
+        ok, _ = strokes_clear(exact, scenario, k, np.broadcast_to(pose, t0.shape).copy(), t0, t1)
+        for m in np.flatnonzero(~ok).tolist():
+            # not clear as one pyramid (e.g. a standoff clipped to the shortest extension): cell by cell
+            n = max(1, math.ceil(float(np.linalg.norm(t1[m] - t0[m])) / SAMPLE_STEP - 1e-9))
+            pts = t0[m] + np.linspace(0.0, 1.0, n + 1)[:, None] * (t1[m] - t0[m])
+            c_ok, _, p_ok, _ = cells_clear(exact, scenario, k, pose, pts)
+            ok[m] = bool(c_ok.all() and p_ok.all())
+        if not swing:
+            both = swing_paths_clear(exact, scenario, pose, k, np.vstack([t0, t1]))
+            ok &= both[: len(idx)] & both[len(idx):]
+        out[idx] = ok
+    return out
+
+
+def build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray, seq: list[int],
+               pieces: list[Piece], drives, legs, checker: FootprintChecker, site: SiteModel) -> dict:
+    """The plan dict (``spec/plan.md``) of the chosen stances in tour order, verified from its own numbers.
+
+    Every stroke is re-checked from the rounded numbers (reach every :data:`VERIFY_STEP`, clearance
+    of the boom and the ray moves with no safety distance), every boom move of every stance is
+    planned (:func:`planner.timing.stance_times`: a move without a clear way is a planner bug), every
+    drive entry is re-checked with the footprint checker.
+
+    Args:
+        seq: the chosen candidates (``fposes`` indices) in tour order; ``pieces`` their strokes;
+        drives, legs: the drive paths and the ``(from, to)`` candidate indices (-1: start) of each leg.
+        checker: the footprint checker; site: the collision model.
+
+    Raises:
+        NoPlanError: an internal check failed (a planner bug).
+    """
+    robot, mission = scenario.robot, scenario.mission
+    axis = mission.stroke_axis
+    strict = ReachModel(robot, scenario.site.gravity, mission.force, safety=0.0)
+    exact = SiteModel(scenario, safety=0.0)
+    by_cand: dict[int, list[Piece]] = {}
+    for p in pieces:
+        by_cand.setdefault(p.cand, []).append(p)
+    # stance yaws continue the incoming drive path (so each path starts and ends on the stance numbers)
+    start = np.array(scenario.site.start, dtype=float)
+    stance_pose: dict[int, np.ndarray] = {}
+    paths = []
+    cur_yaw = float(start[2])
+    for (_a, b), d in zip(legs, drives, strict=True):
+        p = continuous_yaw(d.path, cur_yaw)
+        if b >= 0:
+            stance_pose[b] = np.array([fposes[b][0], fposes[b][1], p[-1, 2]])
+        else:
+            # the return leg ends exactly on the start pose as the scenario gives it; when the tour
+            # winds (e.g. once around a lander) the continuous heading arrives a whole turn away, so the
+            # last step is a 2*pi relabelling of the same heading (0 rad after wrapping), not a turn
+            p[-1, :] = start
+        cur_yaw = float(p[-1, 2])
+        paths.append(p)
+    n_st = len(seq)
+    stance_ids = make_ids("S", n_st, 3)
+    sid = {c: stance_ids[i] for i, c in enumerate(seq)}
+    stances, strokes = [], []
+    kept: list[Piece] = []
+    covered_rects: dict[int, list] = {}
+    timing_rows = []
+    n_strokes_total = len(pieces)
+    stroke_ids = make_ids("K", n_strokes_total, 4)
+    kidx = 0
+    min_margin_all = math.inf
+    dropped = 0
+    for c in seq:
+        pose = np.array([rnd(v) for v in stance_pose[c]])
+        ordered = order_strokes(scenario, lanes, table, pose, by_cand[c])
+        ids_here, margin_here, rows_here = [], math.inf, []
+        geo = []
+        for p, rev in ordered:
+            ln = lanes[p.lane]
+            panel = scenario.panels[ln.panel]
+            s = table.params[p.lane]
+            a0, a1 = (s[p.k1], s[p.k0]) if rev else (s[p.k0], s[p.k1])
+            pa = np.round(face_point(panel, axis, ln.offset, a0), DECIMALS) + 0.0
+            pb = np.round(face_point(panel, axis, ln.offset, a1), DECIMALS) + 0.0
+            geo.append((p, ln, panel, pa, pb))
+        # one vectorised re-check of every stroke of this stance at VERIFY_STEP, from the rounded numbers
+        pts_all, nrm_all, counts = [], [], []
+        for _p, _ln, panel, pa, pb in geo:
+            n = max(1, math.ceil(float(np.linalg.norm(pb - pa)) / VERIFY_STEP))
+            pts_all.append(pa + np.linspace(0.0, 1.0, n + 1)[:, None] * (pb - pa))
+            nrm_all.append(np.broadcast_to(panel.normal, (n + 1, 3)))
+            counts.append(n + 1)
+        code_all, m_all = strict.check_reference(pose, np.vstack(pts_all), np.vstack(nrm_all),
+                                                 with_margin=True)
+        ends = np.cumsum(counts)
+        clear_ok = _clear_from_numbers(scenario, exact, pose, geo)
+        lo, hi = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+        for gi, (p, ln, panel, pa, pb) in enumerate(geo):
+            sl = slice(ends[gi] - counts[gi], ends[gi])
+            code, m = code_all[sl], m_all[sl]
+            length = float(np.linalg.norm(pb - pa))
+            q0 = np.round(inverse(pose, pa, robot), DECIMALS) + 0.0
+            q1 = np.round(inverse(pose, pb, robot), DECIMALS) + 0.0
+            if (np.any(code != 0) or np.any(q0 < lo) or np.any(q0 > hi) or np.any(q1 < lo) or np.any(q1 > hi)
+                    or not clear_ok[gi]):
+                dropped += 1
+                continue
+            kid = stroke_ids[kidx]
+            kidx += 1
+            mm = float(np.min(m))
+            margin_here = min(margin_here, mm)
+            ids_here.append(kid)
+            kept.append(p)
+            # areas from the exact lane geometry: rounding the file's numbers (<= 5e-7 m) must not
+            # open slivers between strokes that abut (overlap 0) or at split points
+            s = table.params[p.lane]
+            covered_rects.setdefault(ln.panel, []).append(
+                stroke_rect(panel, axis, robot.pad_width, ln.offset, s[p.k0], s[p.k1]))
+            strokes.append({
+                "id": kid, "panel": panel.id, "stance": sid[c],
+                "start": pa.tolist(), "end": pb.tolist(),
+                "width": rnd(robot.pad_width), "force": rnd(mission.force), "speed": rnd(mission.sweep_speed),
+                "q_start": q0.tolist(), "q_end": q1.tolist(),
+            })
+            rows_here.append((length, mission.sweep_speed, q0, q1,
+                              release_distance(pose[2], q1, panel.normal, mission.force, robot),
+                              standoff_joints(pose, pa, panel.normal, robot),
+                              standoff_joints(pose, pb, panel.normal, robot)))
+        if not ids_here:
+            continue
+        min_margin_all = min(min_margin_all, margin_here)
+        stances.append({"id": sid[c], "pose": {"x": rnd(pose[0]), "y": rnd(pose[1]), "yaw": rnd(pose[2])},
+                        "strokes": ids_here, "min_stability_margin": rnd(margin_here)})
+        timing_rows.append((pose, rows_here))
+    if dropped:
+        raise NoPlanError(f"internal check failed: {dropped} strokes did not pass the 1 cm and clearance re-check; "
+                          "this is a planner bug, please report it with the scenario")
+    # drives (paths rounded; endpoints are exactly the rounded stance / start numbers)
+    drive_out = []
+    drive_len = 0.0
+    for (a, b), p in zip(legs, paths, strict=True):
+        p = np.round(np.asarray(p, dtype=float), DECIMALS) + 0.0
+        ep_a = start if a < 0 else stance_pose[a]
+        ep_b = start if b < 0 else stance_pose[b]
+        p[0] = [rnd(v) for v in ep_a]
+        p[-1] = [rnd(v) for v in ep_b] if b >= 0 else [rnd(start[0]), rnd(start[1]), p[-1, 2]]
+        p = densify(p, checker)
+        length = rnd(float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) if len(p) > 1 else 0.0)
+        drive_len += length
+        drive_out.append({"from": "start" if a < 0 else sid[a], "to": "start" if b < 0 else sid[b],
+                          "length": length, "path": p.tolist()})
+    # summary
+    face_area = 0.0
+    covered = 0.0
+    twice = 0.0
+    cov_by_panel: dict[int, float] = {}
+    for k, panel in enumerate(scenario.panels):
+        face_area += panel.area
+        cov, two = coverage_areas(panel, covered_rects.get(k, []))
+        cov_by_panel[k] = cov
+        covered += cov
+        twice += two
+    sweep = 0.0
+    deploy = 0.0
+    for pose, rows in timing_rows:
+        try:
+            s_t, d_t = stance_times(rows, robot, pose, site)
+        except BoomPathError as exc:
+            raise NoPlanError(f"internal check failed: {exc}; this is a planner bug, please report it with "
+                              "the scenario") from exc
+        sweep += s_t
+        deploy += d_t
+    drive_time = drive_len / robot.max_speed
+    summary = {
+        "panels": len(scenario.panels), "face_area": rnd(face_area), "covered_area": rnd(covered),
+        "coverage": rnd(covered / face_area if face_area > 0 else 0.0),
+        "overlap": rnd(twice / face_area if face_area > 0 else 0.0),
+        "stances": len(stances), "strokes": len(strokes),
+        "drive_length": rnd(drive_len), "drive_time": rnd(drive_time), "sweep_time": rnd(sweep),
+        "mission_time": rnd(drive_time + sweep + deploy),
+        "min_stability_margin": rnd(min_margin_all if stances else 0.0),
+        "planning_time": 0.0,
+    }
+    return {
+        "format": FORMAT,
+        "created_by": f"lunarsweep {__version__}",
+        "scenario": {"name": scenario.name, "sha256": scenario.sha256 or sha_of(scenario)},
+        "frame": {"name": "site", "units": "m", "angles": "rad", "up": "z"},
+        "robot": {k: clean_number(v) for k, v in robot.to_scenario().items()},
+        "mission": {k: clean_number(v) for k, v in mission.to_scenario().items()},
+        "stances": stances,
+        "strokes": strokes,
+        "drives": drive_out,
+        "uncovered": [],
+        "summary": summary,
+        "_pieces_kept": kept,
+        "_covered": cov_by_panel,
+    }
+
+
+def sha_of(scenario: Scenario) -> str:
+    """SHA-256 of the scenario's file ("" when it was built in code)."""
+    if scenario.path and Path(scenario.path).is_file():
+        return hashlib.sha256(Path(scenario.path).read_bytes()).hexdigest()
+    return ""
+
+
+def densify(p: np.ndarray, checker: FootprintChecker, max_step: float = 0.25, max_turn: float = 0.2
+            ) -> np.ndarray:
+    """Insert interpolated entries where rounding pushed two entries past the spec's spacing."""
+    if len(p) < 2:
+        return p
+    d = np.diff(p, axis=0)
+    d[:, 2] = wrap_angle(d[:, 2])  # wrapped: a 2*pi relabel is no turn
+    gap = np.maximum(np.hypot(d[:, 0], d[:, 1]) / (max_step - 1e-6), np.abs(d[:, 2]) / (max_turn - 1e-6))
+    if np.all(gap <= 1.0):
+        return p
+    out = [p[0]]
+    for i in range(len(p) - 1):
+        n = max(1, math.ceil(gap[i]))
+        for t in np.arange(1, n) / n:
+            out.append(np.array([rnd(v) for v in p[i] + t * d[i]]))
+        out.append(p[i + 1])
+    q = np.array(out)
+    bad = ~checker.free(q)
+    if bad.any():
+        raise NoPlanError(f"internal check failed: a drive path entry {q[np.argmax(bad)].tolist()} collides")
+    return q
+
+
+__all__ = ["NoPlanError", "VERIFY_STEP", "build_plan", "continuous_yaw", "densify", "sha_of"]

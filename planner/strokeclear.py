@@ -1,0 +1,305 @@
+r"""Clear strokes: which (candidate stance, stroke) pairs keep the boom and pad clear of every solid.
+
+A stroke is *clear* from a stance (``spec/plan.md``) when at every point of it the deflected boom
+(the lumped-compliance boom is the straight segment from the pivot to the pad on the face, see
+:mod:`planner.boomshape`) as a capsule of ``boom_radius``, and the pad seated on the face, keep
+``mission.clearance`` from every solid (``spec/scenario.md``, *Solids*) and the ground, except the
+stroke's own panel; and it is *accessible* when a clear boom move joins it to the stowed boom. The
+checks here are those of whole regions, so that no sample spacing enters:
+
+- **boom over a stroke**: the union of the boom segments from the pivot ``P`` to the points of a
+  straight stroke ``T0 → T1`` is the triangle ``P T0 T1``; with the approach and the lift-off (the
+  pad moves along the face normal between the face and the standoff ``S = T + s n``,
+  :data:`planner.timing.APPROACH_STANDOFF`) the boom stays in the pyramid ``P; T0 T1 S1 S0``, which
+  is checked as one shape, swept by ``boom_radius``;
+- **pad**: the seated pad square swept along the stroke and out to the standoff is a box in the face
+  frame that does not depend on the stance (:func:`lane_pad_cells`);
+- **access**: the executor's guaranteed way to a stroke end from stowed (and back) is the
+  *ray move* of :func:`planner.boompath.ray_moves`: turn at the shortest extension, then extend
+  along the ray from the pivot to the standoff (and its reverse for the stow). The boom and the pad
+  then stay within :func:`access_radius` of the segment ``P S``, which is checked as a capsule, and
+  the turn at the shortest extension within a ball around the pivot (:func:`swing_clear`);
+- **own panel**: the stroke's own panel is exempt for the pad, and for the boom where its axis lies
+  within ``boom_radius + clearance`` in front of the face plane. The whole panel solid lies behind
+  its face plane, and the boom of a stroke lies in front of it (the pivot is in front: the wrist
+  alignment is below 90 deg, and so is every standoff point), so a boom point more than
+  ``boom_radius + clearance`` in front of the plane keeps the clearance from the panel by
+  construction and the own panel needs no query here.
+
+For a (candidate, face) pair a single *envelope* (the hull of the pivot and the outer strokes' ends
+and standoffs, and the hull of the pivot and the standoffs for the access) decides every stroke of
+the face at once when it is clear, which is the common case; only the pairs whose envelope is not
+clear are checked stroke by stroke (:func:`pair_strokes_clear`), and the strokes that fail there
+cell by cell (:func:`cells_clear`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner import timing
+from planner.boompath import RAY_DEVIATION, SAMPLE_GAP
+from planner.clearance import NONE, SiteModel
+from planner.coverage import Lane, face_point
+from planner.field import Panel, Scenario
+from wbc.kinematics import forward, inverse, pivot_position
+
+#: angular margin [rad] inside the joint limits (and extension margin [m] beyond the shortest boom)
+#: within which a face's standoffs count as never clipped by the runner's aim
+ENVELOPE_ANGLE = 0.05
+
+
+def access_radius(scenario: Scenario) -> float:
+    """Radius [m] of the capsule around the segment pivot -> standoff that holds a ray move's boom
+    and pad (the pad's half diagonal or the boom radius, the ray move's deviation from its ray and
+    half the move checker's sample gap)."""
+    r = scenario.robot
+    return max(r.boom_radius, r.pad_width / np.sqrt(2.0)) + RAY_DEVIATION + 0.5 * SAMPLE_GAP
+
+
+def axes(panel: Panel, stroke_axis: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(along, lateral)`` unit vectors of strokes on a face."""
+    return (panel.v, panel.u) if stroke_axis == "slope" else (panel.u, panel.v)
+
+
+def standoff(points: np.ndarray, panel: Panel) -> np.ndarray:
+    """Standoff points (..., 3) [m] in front of face points: where approaches start and lift-offs end."""
+    return np.asarray(points, dtype=float) + timing.APPROACH_STANDOFF * panel.normal
+
+
+def aim(poses: np.ndarray, points: np.ndarray, panel: Panel, robot) -> tuple[np.ndarray, np.ndarray]:
+    """Where the runner puts the pad before an approach and after a lift-off, from base ``poses``.
+
+    The standoff of each face point with its joints clipped to the limits, as the runner's aim clips
+    them (the benchtop board stands closer to the pivot than the shortest boom; its top needs more
+    pitch than the limit at the standoff).
+
+    Returns:
+        ``(points (..., 3) [m], clipped (...,) bool)``.
+    """
+    s = standoff(points, panel)
+    q = inverse(np.asarray(poses, dtype=float), s, robot)
+    lo, hi = np.asarray(robot.joint_lower, dtype=float), np.asarray(robot.joint_upper, dtype=float)
+    qc = np.clip(q, lo, hi)
+    clipped = np.any(qc != q, axis=-1)
+    return forward(np.asarray(poses, dtype=float), qc, robot), clipped
+
+
+def swing_clear(site: SiteModel, scenario: Scenario, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(M,) bool: the turn of the boom at its shortest extension is clear at base poses (M, 3).
+
+    The boom and pad then stay in a ball around the pivot of the shortest extension plus the access
+    radius (which holds the pad and the move checker's sample gap). Returns ``(ok, culprit)``.
+    """
+    piv = pivot_position(np.asarray(poses, dtype=float).reshape(-1, 3), scenario.robot)
+    radius = scenario.robot.extension_limits[0] + access_radius(scenario)
+    return site.clear(piv[:, None, :], radius)
+
+
+def swing_paths_clear(site: SiteModel, scenario: Scenario, pose: np.ndarray, panel_index: int,
+                      points: np.ndarray) -> np.ndarray:
+    """(N,) bool: from base ``pose`` (3,), the turn at the shortest extension from stowed onto the ray to
+    the standoff of each face point (N, 3) is clear, checked as the joint move it is.
+
+    For the candidates whose ball of :func:`swing_clear` is not clear (a solid near the pivot, as the
+    benchtop board); the panel ``panel_index`` is the move's own.
+    """
+    from planner.boompath import MoveChecker
+    from planner.boomshape import air_servo
+
+    r = scenario.robot
+    e_min = float(r.extension_limits[0])
+    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    s, _ = aim(np.broadcast_to(np.asarray(pose, dtype=float), pts.shape), pts, scenario.panels[panel_index], r)
+    q = inverse(np.asarray(pose, dtype=float), s, r)
+    q[:, 2] = e_min
+    stub = np.clip(air_servo(q, r, float(scenario.site.gravity)), r.joint_lower, r.joint_upper)
+    chk = MoveChecker(site, pose, [panel_index])
+    stow = timing.stow_q(r)
+    rows, ranges, n = [], [], 0
+    inside = np.all((stub >= np.asarray(r.joint_lower) - 1e-9) & (stub <= np.asarray(r.joint_upper) + 1e-9), axis=1)
+    for q_stub in stub:
+        smp = chk.samples(stow, q_stub)[1:]
+        rows.append(smp)
+        ranges.append((n, n + len(smp)))
+        n += len(smp)
+    ok_all, _ = chk.configs_clear(np.vstack(rows))
+    return np.array([bool(ok_all[a:b].all()) for a, b in ranges]) & inside
+
+
+def lane_pad_cells(site: SiteModel, scenario: Scenario, lanes: list[Lane], params: list[np.ndarray]
+                   ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Per lane, which cells (between consecutive samples) the seated pad keeps clear.
+
+    The pad square centred on the stroke, swept over a cell and out along the face normal to the
+    standoff, against every solid but its own panel's and the ground. Whole lanes are checked as one
+    box first; the cells of the others one by one.
+
+    Returns:
+        ``(ok, culprit)``: per lane, (S-1,) bool and (S-1,) culprit codes (:meth:`SiteModel.clear`).
+    """
+    axis = scenario.mission.stroke_axis
+    h = 0.5 * scenario.robot.pad_width
+    s_off = timing.APPROACH_STANDOFF
+
+    def boxes(panel: Panel, offset: float, a0: np.ndarray, a1: np.ndarray) -> np.ndarray:
+        along, lateral = axes(panel, axis)
+        c0 = face_point(panel, axis, offset, a0)  # (N, 3)
+        c1 = face_point(panel, axis, offset, a1)
+        corners = []
+        for c, sgn in ((c0, -1.0), (c1, 1.0)):
+            for lat in (-h, h):
+                base = c + sgn * h * along + lat * lateral
+                corners += [base, base + s_off * panel.normal]
+        return np.stack(corners, axis=1)  # (N, 8, 3)
+
+    whole_shapes = np.stack([boxes(scenario.panels[ln.panel], ln.offset, p[:1], p[-1:])[0]
+                             for ln, p in zip(lanes, params, strict=True)]) if lanes else np.zeros((0, 8, 3))
+    own = np.array([ln.panel for ln in lanes], dtype=np.int64)
+    ok_whole, cul_whole = site.clear(whole_shapes, 0.0, own=own)
+    ok_out, cul_out = [], []
+    for i, (ln, p) in enumerate(zip(lanes, params, strict=True)):
+        if ok_whole[i]:
+            ok_out.append(np.ones(len(p) - 1, dtype=bool))
+            cul_out.append(np.full(len(p) - 1, NONE, dtype=np.int64))
+            continue
+        shapes = boxes(scenario.panels[ln.panel], ln.offset, p[:-1], p[1:])
+        ok, cul = site.clear(shapes, 0.0, own=np.full(len(shapes), ln.panel))
+        ok_out.append(ok)
+        cul_out.append(cul)
+    return ok_out, cul_out
+
+
+def outer_ends(panel: Panel, lanes: list[Lane], axis: str) -> np.ndarray:
+    """The ends (4, 3) of a face's outermost lanes (the corners of the region its strokes cover)."""
+    offs = [ln.offset for ln in lanes]
+    lo, hi = min(offs), max(offs)
+    half = lanes[0].half_length
+    return np.stack([face_point(panel, axis, o, a) for o in (lo, hi) for a in (-half, half)])
+
+
+def envelope_clear(site: SiteModel, scenario: Scenario, panel_index: int, lanes: list[Lane],
+                   poses: np.ndarray) -> np.ndarray:
+    """(C,) bool: from each base pose (C, 3) every stroke of the face is clear and accessible at its ends.
+
+    Two shapes per pose: the hull of the pivot and the outer lanes' ends and standoffs (swept by
+    ``boom_radius``: it holds every stroke's pyramid), and the hull of the pivot and the outer
+    standoffs (swept by :func:`access_radius`: it holds every stroke end's access capsule). A pose
+    from which some standoff of the face would be clipped to the joint limits is left to the
+    stroke-by-stroke checks (``False``): clipping bends the region out of these hulls.
+    """
+    panel = scenario.panels[panel_index]
+    r = scenario.robot
+    ends = outer_ends(panel, lanes, scenario.mission.stroke_axis)
+    n = len(poses)
+    piv = pivot_position(poses, r)
+    offs = np.broadcast_to(standoff(ends, panel), (n, 4, 3))
+    boom = np.concatenate([piv[:, None, :], np.broadcast_to(ends, (n, 4, 3)), offs], axis=1)
+    acc = np.concatenate([piv[:, None, :], offs], axis=1)
+    own = np.full(n, panel_index)
+    # joints of the corners' standoffs well inside the limits (the face's other standoffs then are too:
+    # the margin covers the joints' curvature over a face)
+    q = inverse(poses[:, None, :], offs, r)
+    span = float(np.linalg.norm(ends - ends.mean(axis=0), axis=1).max())
+    lo = np.asarray(r.joint_lower) + [ENVELOPE_ANGLE, ENVELOPE_ANGLE, span]
+    hi = np.asarray(r.joint_upper) - [ENVELOPE_ANGLE, ENVELOPE_ANGLE, 0.0]
+    inside = np.all((q >= lo) & (q <= hi), axis=(1, 2))
+    ok = np.zeros(n, dtype=bool)
+    idx = np.flatnonzero(inside)
+    if len(idx):
+        ok1, _ = site.clear(boom[idx], r.boom_radius, own=own[idx])
+        idx = idx[ok1]
+    if len(idx):
+        ok2, _ = site.clear(acc[idx], access_radius(scenario), own=own[idx])
+        ok[idx[ok2]] = True
+    return ok
+
+
+def strokes_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
+                  t0: np.ndarray, t1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) bool: the stroke ``t0 -> t1`` (N, 3) is clear from base pose (N, 3), its ends accessible.
+
+    Boom pyramid ``P; T0 T1 S1 S0`` swept by ``boom_radius``, then the access capsules ``P S0`` and
+    ``P S1``. A stroke whose standoffs the runner would clip to the joint limits anywhere along it
+    is not decided here (``False``): :func:`cells_clear` does that cell by cell. Returns
+    ``(ok, culprit)``.
+    """
+    panel = scenario.panels[panel_index]
+    r = scenario.robot
+    n = len(poses)
+    piv = pivot_position(poses, r)
+    s0, c0 = aim(poses, t0, panel, r)
+    s1, c1 = aim(poses, t1, panel, r)
+    mid = 0.5 * (t0 + t1)
+    _, cm = aim(poses, mid, panel, r)
+    own = np.full(n, panel_index)
+    pyr = np.stack([piv, t0, t1, s1, s0], axis=1)
+    ok, cul = site.clear(pyr, r.boom_radius, own=own)
+    ok &= ~(c0 | c1 | cm) & (_segment_distance(piv, standoff(t0, panel), standoff(t1, panel))
+                             >= r.extension_limits[0] + ENVELOPE_ANGLE)
+    for s in (s0, s1):
+        idx = np.flatnonzero(ok)
+        if not len(idx):
+            break
+        ok_a, cul_a = site.clear(np.stack([piv[idx], s[idx]], axis=1), access_radius(scenario), own=own[idx])
+        ok[idx] = ok_a
+        cul[idx] = cul_a
+    return ok, cul
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) distance [m] from points ``p`` to segments ``a b`` (N, 3 each)."""
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-24), 0, 1)
+    return np.linalg.norm(a + t[:, None] * ab - p, axis=1)
+
+
+def points_accessible(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
+                      points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) bool: the ray move from stowed reaches the aimed standoff of ``points`` (N, 3) from base
+    ``poses`` (N, 3) (the capsule of :func:`access_radius` from the pivot to it is clear)."""
+    panel = scenario.panels[panel_index]
+    piv = pivot_position(poses, scenario.robot)
+    s, _ = aim(poses, points, panel, scenario.robot)
+    return site.clear(np.stack([piv, s], axis=1), access_radius(scenario),
+                      own=np.full(len(poses), panel_index))
+
+
+def cells_clear(site: SiteModel, scenario: Scenario, panel_index: int, pose: np.ndarray,
+                points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Clearance of one candidate along one lane, cell by cell (for lanes that are not clear whole).
+
+    Args:
+        pose: (3,) the candidate's base pose [m, m, rad].
+        points: (S, 3) the lane's sample points [m].
+
+    Returns:
+        ``(cell_ok (S-1,), cell_culprit, point_ok (S,), point_culprit)``: the boom pyramid of each
+        cell (pivot, the cell's ends, their aimed standoffs), and the access of each sample point.
+    """
+    panel = scenario.panels[panel_index]
+    r = scenario.robot
+    n = len(points) - 1
+    poses = np.broadcast_to(np.asarray(pose, dtype=float), points.shape)
+    piv = pivot_position(poses, r)
+    s, _ = aim(poses, points, panel, r)
+    pyr = np.stack([piv[:-1], points[:-1], points[1:], s[1:], s[:-1]], axis=1)
+    c_ok, c_cul = site.clear(pyr, r.boom_radius, own=np.full(n, panel_index))
+    p_ok, p_cul = site.clear(np.stack([piv, s], axis=1), access_radius(scenario),
+                             own=np.full(len(points), panel_index))
+    return c_ok, c_cul, p_ok, p_cul
+
+
+__all__ = [
+    "access_radius",
+    "aim",
+    "cells_clear",
+    "envelope_clear",
+    "lane_pad_cells",
+    "outer_ends",
+    "points_accessible",
+    "standoff",
+    "strokes_clear",
+    "swing_clear",
+    "swing_paths_clear",
+]
