@@ -42,11 +42,18 @@ from planner.boomshape import air_actual, air_pad, air_servo, boom_points
 from planner.clearance import SiteModel
 
 #: largest displacement [m] of any point of the boom or pad between two checked samples of a move
-SAMPLE_GAP = 0.02
+SAMPLE_GAP = 0.04
+#: a quick first pass over a move checks samples this far apart [m] as they are (no growth): one of
+#: them blocked rejects the move at once (it is a configuration of the move)
+COARSE_GAP = 0.3
 #: largest deviation [m] of the pad from its ray during a ray move (waypoints are added until it holds)
 RAY_DEVIATION = 0.01
 #: an end of a move leaves or reaches a face when its pad is at most this far in front of it [m]
 OWN_RANGE = 0.15
+#: an access from above comes down onto its standoff from this much higher pitch [rad], staying this
+#: far inside the upper pitch limit [rad]
+ABOVE_ANGLE = 0.6
+ABOVE_RESERVE = 0.05
 #: yaw detours tried [rad] (turn aside by this, change pitch and extension, turn back)
 DETOURS = (0.5, -0.5, 1.0, -1.0, 1.5, -1.5)
 #: RRT-Connect: iteration cap, range [rad or m], motion validation step [rad or m]
@@ -126,7 +133,8 @@ class MoveChecker:
         return ok, cul
 
     def _behind_own(self, k: int, piv, tip, pad, r, grow):
-        """The parts of the boom (and the pad) behind own panel ``k``'s face plane, against every solid."""
+        """The parts of the boom (and the pad) behind own panel ``k``'s face plane, against that panel (every
+        other solid is checked by :meth:`configs_clear` already)."""
         n = len(piv)
         ok = np.ones(n, dtype=bool)
         cul = np.full(n, -1, dtype=np.int64)
@@ -143,22 +151,22 @@ class MoveChecker:
         cross = a + t[:, None] * (b - a)
         start = np.where((ha < 0.0)[:, None], a, cross)
         end = np.where((hb < 0.0)[:, None], b, cross)
-        o1, c1 = self.site.clear(np.stack([start, end], axis=1), r)
+        o1, c1 = self.site.clear(np.stack([start, end], axis=1), r, ground=False, only=k)
         pad_behind = hb < 0.0
         o2, c2 = np.ones(len(idx), dtype=bool), np.full(len(idx), -1, dtype=np.int64)
         if pad_behind.any():
-            o2[pad_behind], c2[pad_behind] = self.site.clear(pad[idx][pad_behind], grow)
+            o2[pad_behind], c2[pad_behind] = self.site.clear(pad[idx][pad_behind], grow, ground=False, only=k)
         ok[idx] = o1 & o2
         cul[idx] = np.where(o1, c2, c1)
         return ok, cul
 
-    def samples(self, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    def samples(self, qa: np.ndarray, qb: np.ndarray, gap: float = SAMPLE_GAP) -> np.ndarray:
         """Servo samples (n + 1, 3) of the line ``qa -> qb``, no boom or pad point moving more than
-        :data:`SAMPLE_GAP` between consecutive ones (first ``qa``, last ``qb``)."""
+        ``gap`` [m] between consecutive ones (first ``qa``, last ``qb``)."""
         qa, qb = np.asarray(qa, dtype=float), np.asarray(qb, dtype=float)
         e = max(qa[2], qb[2]) + self.robot.pad_width
         d = np.abs(qb - qa)
-        n = max(1, math.ceil((e * (d[0] + 1.5 * d[1]) + 1.5 * d[2]) / SAMPLE_GAP))
+        n = max(1, math.ceil((e * (d[0] + 1.5 * d[1]) + 1.5 * d[2]) / gap))
         while True:
             s = np.linspace(0.0, 1.0, n + 1)[:, None]
             q = qa + s * (qb - qa)
@@ -167,23 +175,26 @@ class MoveChecker:
             pts = np.concatenate([boom_points(base, qa_, self.robot)[1][:, None, :],
                                   air_pad(base, qa_, self.robot)], axis=1)
             step = np.linalg.norm(np.diff(pts, axis=0), axis=2).max() if n > 0 else 0.0
-            if step <= SAMPLE_GAP or n > 100_000:
+            if step <= gap or n > 100_000:
                 return q
-            n = math.ceil(n * step / SAMPLE_GAP * 1.1)
+            n = math.ceil(n * step / gap * 1.1)
 
     def path_clear(self, q_from: np.ndarray, waypoints: Sequence[np.ndarray]) -> bool:
         """The moves ``q_from -> waypoints[0] -> ...`` are clear (``q_from`` itself not checked) and
         inside the joint limits."""
-        qs, q = [], np.asarray(q_from, dtype=float)
+        legs, q = [], np.asarray(q_from, dtype=float)
         for w in waypoints:
             w = np.asarray(w, dtype=float)
             if np.any(w < self.lo - 1e-9) or np.any(w > self.hi + 1e-9):
                 return False
-            qs.append(self.samples(q, w)[1:])
+            legs.append((q, w))
             q = w
-        if not qs:
+        if not legs:
             return True
-        ok, _ = self.configs_clear(np.vstack(qs))
+        coarse = np.vstack([self.samples(a, b, COARSE_GAP)[1:] for a, b in legs])
+        if not self.configs_clear(coarse, grow=0.0)[0].all():
+            return False
+        ok, _ = self.configs_clear(np.vstack([self.samples(a, b)[1:] for a, b in legs]))
         return bool(ok.all())
 
 
@@ -244,28 +255,48 @@ def moves_waypoints(site, base_pose: Sequence[float], legs: Sequence[tuple[np.nd
     return out
 
 
-def ray_moves(q_from: np.ndarray, q_to: np.ndarray, robot, gravity: float, via_stow: bool = False
-              ) -> list[np.ndarray]:
-    """The ray move ``q_from -> q_to`` (servo joints): retract along the boom's own ray to the shortest
-    extension, turn there onto the target's ray (``via_stow``: through the stowed boom, the way the
-    planner checks when a solid stands near the pivot), extend along it.
+def above_pitch(robot, pitch: float) -> float:
+    """Actual pitch [rad] from which an access *from above* comes down onto a standoff at ``pitch``:
+    :data:`ABOVE_ANGLE` higher, inside the pitch limit (less a small reserve)."""
+    return min(float(pitch) + ABOVE_ANGLE, float(robot.pitch_limits[1]) - ABOVE_RESERVE)
 
-    Along a ray the actual boom direction is held by servo waypoints (the pitch servo follows the
-    sag, which grows with the extension), as many as keep the pad within :data:`RAY_DEVIATION` of the
-    ray between them. Returns the waypoints (``q_to`` last).
+
+def access_in(q_to: np.ndarray, robot, gravity: float, family: str) -> list[np.ndarray]:
+    """Servo waypoints from the boom turned at its shortest extension to ``q_to`` (servo joints), the
+    first being that turned configuration (the *stub*).
+
+    ``family``: ``"ray"``: extend along the ray of ``q_to``'s actual boom; ``"above"``: extend along
+    the ray :data:`ABOVE_ANGLE` higher, then lower the boom onto ``q_to`` at its extension. Along a
+    ray the actual boom direction is held by servo waypoints (the pitch servo follows the sag, which
+    grows with the extension), as many as keep the pad within :data:`RAY_DEVIATION` of the ray.
     """
     e_min = float(robot.extension_limits[0])
-    qa = air_actual(np.asarray(q_from, dtype=float)[None], robot, gravity)[0]
     qb = air_actual(np.asarray(q_to, dtype=float)[None], robot, gravity)[0]
-    out = _ray(qa, qa[2], e_min, robot, gravity)  # retract (excludes q_from itself)
+    if family == "ray":
+        out = _ray(qb, e_min, qb[2], robot, gravity, include_start=True)
+        out[-1] = np.asarray(q_to, dtype=float)
+    elif family == "above":
+        top = np.array([qb[0], above_pitch(robot, qb[1]), qb[2]])
+        out = _ray(top, e_min, qb[2], robot, gravity, include_start=True) + [np.asarray(q_to, dtype=float)]
+    else:
+        raise ValueError(f"family must be 'ray' or 'above', not {family!r}")
+    lo, hi = np.asarray(robot.joint_lower, dtype=float), np.asarray(robot.joint_upper, dtype=float)
+    return [np.clip(w, lo, hi) for w in out]  # as the runner clips its aim (a standoff at a limit)
+
+
+def ray_moves(q_from: np.ndarray, q_to: np.ndarray, robot, gravity: float, via_stow: bool = False,
+              out_family: str = "ray", in_family: str = "ray") -> list[np.ndarray]:
+    """An access move ``q_from -> q_to`` (servo joints): leave ``q_from`` the reverse way of
+    :func:`access_in` (``out_family``), turn at the shortest extension (``via_stow``: through the
+    stowed boom, the way the planner checks when a solid stands near the pivot), come in to ``q_to``
+    (``in_family``). Returns the waypoints (``q_to`` last)."""
+    leave = access_in(q_from, robot, gravity, out_family)[::-1][1:]  # from q_from back to its stub
+    out = list(leave)
     if via_stow:
         from planner.timing import stow_q
 
         out.append(stow_q(robot))
-    out += _ray(qb, e_min, qb[2], robot, gravity, include_start=True)
-    out[-1] = np.asarray(q_to, dtype=float)
-    lo, hi = np.asarray(robot.joint_lower, dtype=float), np.asarray(robot.joint_upper, dtype=float)
-    out = [np.clip(w, lo, hi) for w in out]  # as the runner clips its aim (a standoff at a limit)
+    out += access_in(q_to, robot, gravity, in_family)
     return _dedupe([np.asarray(q_from, dtype=float)] + out)[1:]
 
 
@@ -275,24 +306,35 @@ def _ray(q_actual: np.ndarray, e0: float, e1: float, robot, gravity: float,
     if abs(e1 - e0) < 1e-12:
         q = np.array([q_actual[0], q_actual[1], e0])
         return [air_servo(q, robot, gravity)] if include_start else []
-    for n in range(1, 65):
+    # the servo pitch follows the sag, a quadratic in the extension: a linear interpolation between
+    # waypoints de apart errs by g rho cos(pitch) de^2 / (8 k) (the pad by that times the extension)
+    e_far = max(e0, e1)
+    ga = gravity * _moment_of(robot, e_far)
+    gain = 1.0 / max(1e-3, 1.0 - ga / robot.pitch_stiffness)
+    curv = gravity * robot.linear_density * abs(math.cos(q_actual[1])) * gain * e_far
+    n = 1 if curv <= 0.0 else max(1, math.ceil(abs(e1 - e0) / math.sqrt(8.0 * robot.pitch_stiffness
+                                                                       * 0.8 * RAY_DEVIATION / curv)))
+    while True:
         es = np.linspace(e0, e1, n + 1)
         wp = air_servo(np.column_stack([np.full(n + 1, q_actual[0]), np.full(n + 1, q_actual[1]), es]),
                        robot, gravity)
-        if _ray_deviation(wp, q_actual[1], robot, gravity) <= RAY_DEVIATION:
+        if n >= 64 or _ray_deviation(wp, q_actual[1], robot, gravity) <= RAY_DEVIATION:
             break
+        n *= 2
     out = list(wp) if include_start else list(wp[1:])
     return out
 
 
 def _ray_deviation(wp: np.ndarray, pitch: float, robot, gravity: float) -> float:
     """Largest distance [m] of the pad from the ray of pitch ``pitch`` between servo waypoints ``wp``."""
-    s = np.linspace(0.0, 1.0, 17)[1:-1, None]
-    dev = 0.0
-    for a, b in zip(wp[:-1], wp[1:], strict=True):
-        q = air_actual(a + s * (b - a), robot, gravity)
-        dev = max(dev, float(np.max(np.abs(np.sin(q[:, 1] - pitch)) * q[:, 2])))
-    return dev
+    s = np.linspace(0.0, 1.0, 17)[1:-1, None, None]
+    q = air_actual(wp[:-1][None] + s * (wp[1:] - wp[:-1])[None], robot, gravity)
+    return float(np.max(np.abs(np.sin(q[..., 1] - pitch)) * q[..., 2]))
+
+
+def _moment_of(robot, ext: float) -> float:
+    """:math:`\\rho e^2/2 + m_t e` [kg m] of the boom at extension ``ext``."""
+    return 0.5 * robot.linear_density * ext * ext + robot.tip_mass * ext
 
 
 def _dedupe(path: list[np.ndarray]) -> list[np.ndarray]:
@@ -315,8 +357,10 @@ def _detours(qa: np.ndarray, qb: np.ndarray, robot, gravity: float) -> list[list
     top = min(hi[1], max(qa[1], qb[1]) + 0.6)
     if top > max(qa[1], qb[1]) + 1e-6:
         out.append([np.array([qa[0], top, qa[2]]), np.array([qb[0], top, qb[2]]), qb])
-    out.append(ray_moves(qa, qb, robot, gravity))
-    out.append(ray_moves(qa, qb, robot, gravity, via_stow=True))
+    for fa in ("ray", "above"):
+        for fb in ("ray", "above"):
+            for via in (False, True):
+                out.append(ray_moves(qa, qb, robot, gravity, via_stow=via, out_family=fa, in_family=fb))
     return out
 
 
@@ -416,5 +460,6 @@ def _rrt(chk: MoveChecker, qa: np.ndarray, qb: np.ndarray) -> list[np.ndarray] |
     return out[1:]
 
 
-__all__ = ["BoomPathError", "MoveChecker", "OWN_RANGE", "RAY_DEVIATION", "SAMPLE_GAP", "boom_waypoints",
-           "moves_waypoints", "own_panels", "ray_moves", "site_model"]
+__all__ = ["ABOVE_ANGLE", "ABOVE_RESERVE", "BoomPathError", "MoveChecker", "OWN_RANGE", "RAY_DEVIATION", "SAMPLE_GAP",
+           "above_pitch", "access_in", "boom_waypoints", "moves_waypoints", "own_panels", "ray_moves",
+           "site_model"]

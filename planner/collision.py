@@ -13,6 +13,18 @@ module calls free is free under any reading of "overlaps". An optional
 bounds by the same amount, for checkers that recompute corners with other
 rounding.
 
+``solid_clearance`` [m] is the distance the footprint keeps from the solids
+(``spec/scenario.md``, *Solids*: panel footprints and keep-outs with a height;
+the rover's box stands on the ground and every solid reaches the ground, so
+their distance is the distance of their ground shapes): those obstacles are
+grown by it (a mitred offset, which contains the exact round one), flat
+keep-outs are not (the footprint may not overlap them), nor are the bounds.
+
+``relief`` lets the start pose be closer than ``solid_clearance`` to a solid
+(the rover stands where it stands): within ``relief = (x, y, radius,
+clearance)`` of the start the footprint keeps only ``clearance`` (the start's
+own distance to the nearest solid) from the solids.
+
 The obstacles live in a shapely :class:`~shapely.STRtree`; queries are
 vectorised over poses (GEOS does the work), so the cost per pose does not
 grow with the number of panels.
@@ -41,9 +53,18 @@ class FootprintChecker:
             from the bounds. ``0`` checks the exact footprint.
     """
 
-    def __init__(self, scenario: Scenario, margin: float = 0.0) -> None:
+    def __init__(self, scenario: Scenario, margin: float = 0.0, solid_clearance: float = 0.0,
+                 relief: tuple[float, float, float, float] | None = None) -> None:
         if not (math.isfinite(margin) and margin >= 0.0):
             raise ValueError(f"margin must be a finite number >= 0 [m], got {margin!r}")
+        if not (math.isfinite(solid_clearance) and solid_clearance >= 0.0):
+            raise ValueError(f"solid_clearance must be a finite number >= 0 [m], got {solid_clearance!r}")
+        self.solid_clearance = float(solid_clearance)  # [m]
+        #: ``(x, y, radius, inner checker)`` of the start's relief, or None
+        self.relief: tuple[float, float, float, FootprintChecker] | None = None
+        if relief is not None:
+            rx, ry, radius, near = (float(v) for v in relief)
+            self.relief = (rx, ry, radius, FootprintChecker(scenario, margin, min(near, solid_clearance)))
         length, width = (float(v) for v in scenario.robot.footprint)
         self.margin = float(margin)  # [m]
         self.half_length = 0.5 * length + self.margin  # [m]
@@ -52,8 +73,14 @@ class FootprintChecker:
         self.bounds = ((float(xmin), float(xmax)), (float(ymin), float(ymax)))  # [m]
         names: list[str] = []
         geoms: list[shapely.Geometry] = []
+        grow = self.solid_clearance
+
+        def grown(g):
+            return g if grow <= 0.0 else g.buffer(grow, join_style="mitre", mitre_limit=10.0)
+
         for k in scenario.site.keep_out:
-            geoms.append(shapely.make_valid(shapely.Polygon(np.asarray(k.polygon, dtype=float))))
+            g = shapely.make_valid(shapely.Polygon(np.asarray(k.polygon, dtype=float)))
+            geoms.append(grown(g) if k.height > 0.0 else g)
             names.append(f"keep-out {k.name}")
         for p in scenario.panels:
             fp = np.asarray(p.footprint, dtype=float)
@@ -63,7 +90,7 @@ class FootprintChecker:
                 g = shapely.LineString(fp)
             else:
                 g = shapely.Point(fp[0])
-            geoms.append(g)
+            geoms.append(grown(g))
             names.append(f"panel {p.id}")
         self.obstacle_names: tuple[str, ...] = tuple(names)
         self.obstacles = np.array(geoms, dtype=object)
@@ -158,6 +185,11 @@ class FootprintChecker:
         idx = np.flatnonzero(ok)
         if len(idx):
             ok[idx] = ~self.hits(poses[idx])
+        if self.relief is not None:
+            rx, ry, radius, inner = self.relief
+            near = np.flatnonzero(~ok & (np.hypot(poses[:, 0] - rx, poses[:, 1] - ry) <= radius))
+            if len(near):
+                ok[near] = inner.free(poses[near])
         return ok
 
     def free_one(self, x: float, y: float, yaw: float) -> bool:
@@ -166,6 +198,14 @@ class FootprintChecker:
         Pure Python: a grid hash of convex obstacle pieces and a separating-axis
         test (touching counts as a collision), a few microseconds per call.
         """
+        if self._free_one(x, y, yaw):
+            return True
+        if self.relief is not None:
+            rx, ry, radius, inner = self.relief
+            return math.hypot(x - rx, y - ry) <= radius and inner.free_one(x, y, yaw)
+        return False
+
+    def _free_one(self, x: float, y: float, yaw: float) -> bool:
         c, s = math.cos(yaw), math.sin(yaw)
         hl, hw = self.half_length, self.half_width
         (xmin, xmax), (ymin, ymax) = self.bounds
@@ -231,6 +271,38 @@ class FootprintChecker:
             d = np.minimum(d_bounds, d_obs)
         out[idx] = d
         return out
+
+
+#: radius [m] around the start within which the start's relief applies, in footprint lengths plus turning
+#: circles: room to drive out (see :func:`plan_checker`)
+RELIEF_FOOTPRINTS, RELIEF_TURNS = 1.0, 2.0
+
+
+def plan_checker(scenario: Scenario) -> FootprintChecker:
+    """The planner's footprint checker: ``mission.clearance`` kept from the solids (``spec/scenario.md``).
+
+    When the start pose itself is closer than that to a solid (it is never touching one: the loader
+    refuses that), the rover may drive out: within ``RELIEF_FOOTPRINTS`` footprint lengths plus
+    ``RELIEF_TURNS`` turning radii of the start, the footprint keeps only the start's own distance
+    to the solids (every other rule holds everywhere).
+    """
+    c = float(scenario.mission.clearance)
+    full = FootprintChecker(scenario, solid_clearance=c)
+    start = np.asarray(scenario.site.start, dtype=float)
+    if full.free(start[None])[0] or c <= 0.0:
+        return full
+    exact = FootprintChecker(scenario)
+    fp = exact.footprints(start[None])[0]
+    solids = [g for g, k in zip(exact.obstacles, _solid_flags(scenario), strict=True) if k]
+    d = min((float(shapely.distance(fp, g)) for g in solids), default=c)
+    r = scenario.robot
+    radius = RELIEF_FOOTPRINTS * max(r.footprint) + RELIEF_TURNS * r.turning_radius
+    return FootprintChecker(scenario, solid_clearance=c, relief=(start[0], start[1], radius, 0.999 * d))
+
+
+def _solid_flags(scenario: Scenario) -> list[bool]:
+    """Per obstacle of a :class:`FootprintChecker` (keep-outs, then panels): is it a solid?"""
+    return [k.height > 0.0 for k in scenario.site.keep_out] + [True] * len(scenario.panels)
 
 
 def _overlaps(x, y, c, s, hl, hw, pts, normals) -> bool:

@@ -101,7 +101,7 @@ def leg_seed(seed: int, leg: int) -> int:
     return int(h % 0x7FFFFFFE) + 1
 
 
-class _RSSpace:
+class RSSpace:
     """A Reeds-Shepp state space and three scratch states; kept local to one plan_drive call."""
 
     def __init__(self, radius: float, bounds) -> None:
@@ -200,7 +200,7 @@ class _RSSpace:
         return pts, d
 
 
-def _free_curve(rs: _RSSpace, checker: FootprintChecker, p, q, step: float) -> np.ndarray | None:
+def _free_curve(rs: RSSpace, checker: FootprintChecker, p, q, step: float) -> np.ndarray | None:
     """The Reeds-Shepp curve p -> q sampled at ``step`` if it is free there, else None.
 
     A coarse pass (no cusp refinement) rejects most blocked curves early.
@@ -211,11 +211,11 @@ def _free_curve(rs: _RSSpace, checker: FootprintChecker, p, q, step: float) -> n
     return pts if checker.free(pts).all() else None
 
 
-def _curve_free(rs: _RSSpace, checker: FootprintChecker, p, q, step: float) -> bool:
+def _curve_free(rs: RSSpace, checker: FootprintChecker, p, q, step: float) -> bool:
     return _free_curve(rs, checker, p, q, step) is not None
 
 
-def _chain(rs: _RSSpace, waypoints: np.ndarray, step: float) -> np.ndarray:
+def _chain(rs: RSSpace, waypoints: np.ndarray, step: float) -> np.ndarray:
     parts = [rs.sample(waypoints[i], waypoints[i + 1], step)[0] for i in range(len(waypoints) - 1)]
     return np.vstack([parts[0]] + [p[1:] for p in parts[1:]])
 
@@ -243,6 +243,7 @@ def plan_drive(
     max_iterations: int = 20_000,
     resolution: float = 0.04,
     time_limit: float = 30.0,
+    fallback: np.ndarray | None = None,
 ) -> DrivePath:
     """Plan one collision-free Reeds-Shepp drive from ``from_pose`` to ``to_pose``.
 
@@ -260,6 +261,10 @@ def plan_drive(
         resolution: motion validation resolution of the search [m] along the curve.
         time_limit: wall-clock safety cap of one search [s]; a search that hits it
             raises :class:`DriveError` (set it so it never binds, for determinism).
+        fallback: a known free drive (K, 3) from ``from_pose`` to ``to_pose`` (the drive lattice's,
+            :meth:`planner.lattice.DriveLattice.leg`, entries at most 0.25 m / 0.2 rad apart). When the
+            direct curve is blocked, it is shortened (:func:`shortcut_path`) and returned: no search,
+            no failure.
 
     Returns:
         The :class:`DrivePath`.
@@ -282,7 +287,7 @@ def plan_drive(
                 f"drive {name} pose (x={p[0]:.3f} m, y={p[1]:.3f} m, yaw={p[2]:.3f} rad) is not free: "
                 f"the rover footprint collides with {', '.join(checker.colliding(p))}"
             )
-    rs = _RSSpace(r, bounds)
+    rs = RSSpace(r, bounds)
     if np.array_equal(p0, p1):
         path = np.vstack([p0, p1])
         return DrivePath(path=path, length=0.0, method="direct", waypoints=path.copy())
@@ -290,6 +295,13 @@ def plan_drive(
     path = _free_curve(rs, checker, p0, p1, step)
     if path is not None:
         return _finish(path, np.vstack([p0, p1]), "direct")
+    if fallback is not None:
+        path = shortcut_path(rs, np.asarray(fallback, dtype=float), checker)
+        path[0], path[-1] = p0, p1
+        bad = np.flatnonzero(~checker.free(path))
+        if len(bad):
+            raise DriveError(f"internal error: the drive lattice's path collides at {path[int(bad[0])].tolist()}")
+        return _finish(path, path[[0, -1]], "lattice")
     # 2. follow a guide path on the clearance grid, repairing blocked pieces with RRT-Connect
     from planner.geodesic import connected
 
@@ -330,7 +342,7 @@ def _finish(path: np.ndarray, waypoints: np.ndarray, method: str) -> DrivePath:
 
 @dataclass
 class _SearchContext:
-    rs: _RSSpace
+    rs: RSSpace
     checker: FootprintChecker
     radius: float
     bounds: tuple
@@ -438,7 +450,7 @@ def _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit
 
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(seed) if int(seed) > 0 else 1)
-    rs = _RSSpace(rs.radius, bounds)
+    rs = RSSpace(rs.radius, bounds)
     ob = rs.ob
     space = rs.space
     si = ob.SpaceInformation(space)
@@ -487,7 +499,7 @@ def _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit
 
 
 def _shortcut(
-    rs: _RSSpace,
+    rs: RSSpace,
     waypoints: np.ndarray,
     checker: FootprintChecker,
     step: float,
@@ -537,5 +549,59 @@ def _shortcut(
     return best
 
 
-def _chain_length(rs: _RSSpace, waypoints: np.ndarray) -> float:
+def shortcut_path(rs: RSSpace, poses: np.ndarray, checker: FootprintChecker, step: float | None = None
+                  ) -> np.ndarray:
+    """A free pose path (K, 3) shortened by single Reeds-Shepp curves where those are free.
+
+    Greedy and deterministic: from the current entry, the farthest later entry that one free curve
+    reaches (exponential then binary search over the entries; curves sampled every ``step`` [m] without
+    cusp refinement, which keeps the spec's spacing: the heading turns at most ``step / radius``);
+    where none does, the path's own next entry. The first and last entries are kept.
+    """
+    n = len(poses)
+    if n <= 2:
+        return poses.copy()
+    step = min(0.15, 0.9 * MAX_TURN * rs.radius) if step is None else float(step)
+
+    def curve(i: int, j: int) -> np.ndarray | None:
+        pts = rs.sample(poses[i], poses[j], step, cusps=False)[0]
+        return pts if checker.free(pts).all() else None
+
+    out = [poses[:1]]
+    i = 0
+    while i < n - 1:
+        best_j, best = i + 1, None
+        span = 2
+        last_ok = None
+        while i + span < n:
+            c = curve(i, i + span)
+            if c is None:
+                break
+            last_ok, best_j, best = i + span, i + span, c
+            span *= 2
+        hi = min(i + span, n - 1)
+        lo = best_j
+        if last_ok is not None and hi > lo:
+            c = curve(i, hi)
+            if c is not None:
+                lo, best = hi, c
+            else:
+                while hi - lo > 1:
+                    mid = (lo + hi) // 2
+                    c = curve(i, mid)
+                    if c is not None:
+                        lo, best = mid, c
+                    else:
+                        hi = mid
+            best_j = lo
+        if best is None or best_j == i + 1:
+            out.append(poses[i + 1:i + 2])
+            i += 1
+        else:
+            out.append(best[1:])
+            i = best_j
+    return np.vstack(out)
+
+
+def _chain_length(rs: RSSpace, waypoints: np.ndarray) -> float:
     return float(sum(rs.distance(waypoints[i], waypoints[i + 1]) for i in range(len(waypoints) - 1)))

@@ -12,7 +12,6 @@ Public entry points: :func:`plan_scenario`, :func:`write_plan`, :func:`plan_comm
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from collections.abc import Callable
@@ -23,11 +22,11 @@ import numpy as np
 from control.errors import InputError
 from planner.assign import assign_pieces, cover_elements
 from planner.clearance import SiteModel
-from planner.collision import FootprintChecker
+from planner.collision import plan_checker
 from planner.coverage import face_lanes
 from planner.drives import DriveError, plan_drive
 from planner.field import Scenario
-from planner.geodesic import geodesic_grid
+from planner.lattice import DriveLattice, Junction
 from planner.order import order_stances
 from planner.planbuild import NoPlanError, build_plan
 from planner.planfile import dumps_plan, rnd, write_plan
@@ -43,10 +42,29 @@ EXACT_PANELS = 30
 #: tile side of the heuristic set cover [m]: larger tiles (better covers, slower MILPs) on
 #: instances with at most TILE_SMALL_ROWS elements
 TILE_SMALL, TILE_LARGE, TILE_SMALL_ROWS = 20.0, 12.0, 3000
-#: how many times a stance that cannot be driven to is replaced before giving up
-MAX_DRIVE_RETRIES = 25
+#: why a candidate is not offered to the set cover when the drive lattice finds no drive to it
+UNDRIVABLE = "no drive from the start pose found (drive lattice)"
 #: at most this many faces get second-round (dense) stance candidates; beyond, the first round stands
 DENSE_MAX_PANELS = 40
+
+
+class _Timer:
+    """Wall time per named stage [s] (``with timer("reach"): ...``), summed over repeats."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self._name = ""
+        self._t = 0.0
+
+    def __call__(self, name: str) -> _Timer:
+        self._name = name
+        return self
+
+    def __enter__(self) -> None:
+        self._t = time.perf_counter()
+
+    def __exit__(self, *exc) -> None:
+        self.seconds[self._name] = self.seconds.get(self._name, 0.0) + time.perf_counter() - self._t
 
 
 def plan_scenario(scenario: Scenario, seed: int = 0,
@@ -69,12 +87,17 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     robot, mission, site = scenario.robot, scenario.mission, scenario.site
     n_panels = len(scenario.panels)
     loud = n_panels >= PROGRESS_PANELS
+    timer = _Timer()
     model = ReachModel(robot, site.gravity, mission.force)
     site_model = SiteModel(scenario)
     lanes = face_lanes(scenario.panels, robot.pad_width, mission.overlap, mission.stroke_axis)
-    checker = FootprintChecker(scenario)
-    poses, _owner = generate_candidates(scenario)
+    checker = plan_checker(scenario)
     start = np.array(site.start, dtype=float)
+    with timer("drivability"):
+        lattice = DriveLattice(checker, robot, start)
+    if loud:
+        say(f"drives: {lattice.reached} lattice states reachable from the start")
+    poses, _owner = generate_candidates(scenario)
     poses = np.vstack([poses, start[None]])  # cleaning from where the rover stands is allowed
     free = checker.free(poses)
     all_poses = poses
@@ -82,7 +105,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     if loud:
         say(f"stances: {len(fposes)}/{len(poses)} candidate poses are collision-free; "
             f"{len(lanes)} strokes on {n_panels} panels")
-    table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
+    with timer("reach"):
+        table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
     # second round: faces with a lane no first-round stance reaches whole get dense candidates
     # (oblique approaches, more headings, finer distances)
     whole = np.zeros(len(lanes), dtype=bool)
@@ -100,104 +124,82 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         if loud:
             say(f"stances: {len(short)} faces not reached whole, {len(fposes)} collision-free candidates "
                 "with dense ones")
-        table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
-    banned: set[int] = set()
-    drive_cache: dict[tuple, object] = {}
-    drive_failures: dict[int, str] = {}
-    # stances walled off from the start (complete clearance-grid test: no drive could join them)
-    grid = geodesic_grid(checker, resolution=0.5, penalty=0.0, slack=0.5 / math.sqrt(2.0) + 1e-9)
-    start_comp = grid.component(start[:2])
+        with timer("reach"):
+            table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
+    # drivability before the set cover: a candidate is offered only with a checked drive from the start
+    # (the same drive reversed brings the rover back)
     useful = np.unique(np.concatenate([table.whole_cand] + [c for c, _ in table.partial.values()]))
-    for c in useful.tolist():
-        if grid.component(fposes[c][:2]) != start_comp:
-            banned.add(int(c))
-            drive_failures[int(c)] = "walled off from the start pose by obstacles or the bounds"
-    walled = len(banned)
+    junction: dict[int, Junction] = {}
+    with timer("drivability"):
+        at_start = np.flatnonzero(np.all(fposes[useful] == start, axis=1))
+        for c in useful[at_start].tolist():
+            junction[c] = lattice.start_junction()
+        rest = [c for c in useful.tolist() if c not in junction]
+        for c, j in zip(rest, lattice.connect(fposes[rest]) if rest else [], strict=True):
+            if j is not None:
+                junction[c] = j
+    banned = {int(c) for c in useful.tolist() if int(c) not in junction}
+    drive_failures = {c: UNDRIVABLE for c in banned}
+    if loud:
+        say(f"drives: {len(junction)} of {len(useful)} useful candidates can be driven to")
     # tie-breaker between minimum covers: the smallest stability margin over what a candidate reaches
     preference = np.full(len(fposes), 0.0)
     if len(table.whole_cand):
         worst = np.full(len(fposes), np.inf)
         np.minimum.at(worst, table.whole_cand, table.whole_margin)
         preference = np.where(np.isfinite(worst), worst, 0.0)
-    lower_bound = None
-    for _attempt in range(MAX_DRIVE_RETRIES + 1):
-        mat, lanes_whole, runs = cover_elements(table, len(lanes), len(fposes), banned)
-        if mat.shape[0] == 0:
-            if walled and walled == len(useful):
-                raise NoPlanError(
-                    f"scenario {scenario.name!r}: the start pose {tuple(round(v, 3) for v in site.start)} "
-                    f"cannot reach any stance: every one of the {walled} stances that reach a face is walled "
-                    "off from it by keep-outs, panels or the site bounds (the rover footprint cannot pass)")
-            reasons = explain_uncovered(scenario, lanes, table, [], all_poses, free, fposes, banned,
-                                        drive_failures, model)
-            lines = "; ".join(f"{p['panel']}: {p['reason']}" for p in reasons)
-            raise NoPlanError(f"scenario {scenario.name!r}: no stroke can be reached from any usable "
-                              f"stance, nothing to plan ({lines})")
-        if loud:
-            say(f"set cover: {mat.shape[0]} elements, {mat.shape[1]} candidates")
-        row_lane = np.concatenate([lanes_whole, np.array([r[0] for r in runs], dtype=np.int64)])
-        positions = np.array([scenario.panels[lanes[i].panel].center[:2] for i in row_lane]).reshape(-1, 2)
-        tc = time.perf_counter()
-        tile = TILE_SMALL if mat.shape[0] <= TILE_SMALL_ROWS else TILE_LARGE
-        cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=False, positions=positions,
-                          tile=tile, preference=preference)
-        cover_seconds = time.perf_counter() - tc
-        bound_seconds = 0.0
-        if with_bound and not cover.optimal:
-            tb = time.perf_counter()
-            cover.lower_bound = cover_lower_bound(mat)
-            bound_seconds = time.perf_counter() - tb
-        lower_bound = cover.lower_bound
-        if loud:
-            bound = f"lower bound {cover.lower_bound:g}" if (cover.optimal or with_bound) else "no bound"
-            say(f"set cover: {len(cover.chosen)} stances ({bound}, "
-                f"{'optimal' if cover.optimal else 'tiled MILP'})")
-        pieces = assign_pieces(table, lanes, cover.chosen, lanes_whole, banned)
-        used = sorted({p.cand for p in pieces})
-        order = order_stances(tuple(start), fposes[used], robot.turning_radius, mission.return_to_start,
-                              seed)
-        seq = [used[i] for i in order]
-        legs = [(-1, seq[0])] + list(zip(seq[:-1], seq[1:], strict=True))
-        if mission.return_to_start:
-            legs.append((seq[-1], -1))
-        drives = []
-        failed = None
+    mat, lanes_whole, runs = cover_elements(table, len(lanes), len(fposes), banned)
+    if mat.shape[0] == 0:
+        reasons = explain_uncovered(scenario, lanes, table, [], all_poses, free, fposes, banned,
+                                    drive_failures, model, site=site_model)
+        lines = "; ".join(f"{p['panel']}: {p['reason']}" for p in reasons)
+        raise NoPlanError(f"scenario {scenario.name!r}: no stroke can be reached and kept clear from any "
+                          f"stance the rover can drive to, nothing to plan ({lines})")
+    if loud:
+        say(f"set cover: {mat.shape[0]} elements, {mat.shape[1]} candidates")
+    row_lane = np.concatenate([lanes_whole, np.array([r[0] for r in runs], dtype=np.int64)])
+    positions = np.array([scenario.panels[lanes[i].panel].center[:2] for i in row_lane]).reshape(-1, 2)
+    tc = time.perf_counter()
+    tile = TILE_SMALL if mat.shape[0] <= TILE_SMALL_ROWS else TILE_LARGE
+    cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=False, positions=positions,
+                      tile=tile, preference=preference)
+    cover_seconds = time.perf_counter() - tc
+    bound_seconds = 0.0
+    if with_bound and not cover.optimal:
+        tb = time.perf_counter()
+        cover.lower_bound = cover_lower_bound(mat)
+        bound_seconds = time.perf_counter() - tb
+    lower_bound = cover.lower_bound
+    if loud:
+        bound = f"lower bound {cover.lower_bound:g}" if (cover.optimal or with_bound) else "no bound"
+        say(f"set cover: {len(cover.chosen)} stances ({bound}, {'optimal' if cover.optimal else 'tiled MILP'})")
+    pieces = assign_pieces(table, lanes, cover.chosen, lanes_whole, banned)
+    used = sorted({p.cand for p in pieces})
+    order = order_stances(tuple(start), fposes[used], robot.turning_radius, mission.return_to_start, seed)
+    seq = [used[i] for i in order]
+    legs = [(-1, seq[0])] + list(zip(seq[:-1], seq[1:], strict=True))
+    if mission.return_to_start:
+        legs.append((seq[-1], -1))
+    drives = []
+    with timer("drives"):
         for li, (a, b) in enumerate(legs):
             pa = start if a < 0 else fposes[a]
             pb = start if b < 0 else fposes[b]
-            key = (tuple(pa.tolist()), tuple(pb.tolist()))
-            if key not in drive_cache:
-                try:
-                    drive_cache[key] = plan_drive(pa, pb, checker, robot, site.bounds, seed)
-                except DriveError as exc:
-                    drive_cache[key] = exc
-            res = drive_cache[key]
-            if isinstance(res, DriveError):
-                failed = (a, b, res)
-                break
-            drives.append(res)
+            ja = lattice.start_junction() if a < 0 else junction[a]
+            jb = lattice.start_junction() if b < 0 else junction[b]
+            try:
+                drives.append(plan_drive(pa, pb, checker, robot, site.bounds, seed,
+                                         fallback=lattice.leg(ja, jb)))
+            except DriveError as exc:  # the lattice's own path failed its re-check: a bug
+                raise NoPlanError(f"internal check failed: {exc}; this is a planner bug, please report it "
+                                  "with the scenario") from exc
             if loud and (li % max(1, len(legs) // 10) == 0):
                 say(f"drives: leg {li + 1}/{len(legs)}")
-        if failed is None:
-            break
-        a, b, exc = failed
-        culprit = b if b >= 0 else a
-        if culprit < 0:
-            raise NoPlanError(f"scenario {scenario.name!r}: {exc}")
-        banned.add(culprit)
-        drive_failures[culprit] = str(exc)
-        if loud:
-            say(f"drives: stance at {fposes[culprit].round(3).tolist()} cannot be driven to; replanning")
-    else:
-        raise NoPlanError(f"scenario {scenario.name!r}: {len(banned)} stances in a row could not be "
-                          f"reached by driving from the start pose {tuple(site.start)}; the last: "
-                          f"{drive_failures[max(drive_failures)]}")
-    if len(banned) and all(c in banned for c in range(len(fposes))):
-        raise NoPlanError(f"scenario {scenario.name!r}: the start pose cannot reach any stance")
-    plan = build_plan(scenario, lanes, table, fposes, seq, pieces, drives, legs, checker, site_model)
-    plan["uncovered"] = explain_uncovered(scenario, lanes, table, plan.pop("_pieces_kept"), all_poses,
-                                          free, fposes, banned, drive_failures, model,
-                                          covered=plan.pop("_covered"))
+    with timer("build"):
+        plan = build_plan(scenario, lanes, table, fposes, seq, pieces, drives, legs, checker, site_model)
+        plan["uncovered"] = explain_uncovered(scenario, lanes, table, plan.pop("_pieces_kept"), all_poses,
+                                              free, fposes, banned, drive_failures, model,
+                                              covered=plan.pop("_covered"), site=site_model)
     plan["summary"]["planning_time"] = rnd(time.perf_counter() - t0)
     plan["summary"] = plan.pop("summary")  # keep "summary" last
     if not (with_bound or n_panels <= EXACT_PANELS):
@@ -206,7 +208,10 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         say(f"stances: {len(seq)} chosen, set-cover lower bound {lower_bound:g} "
             f"(gap {len(seq) - lower_bound:g})")
     plan_info = {"lower_bound": lower_bound, "candidates": len(fposes), "cover_seconds": cover_seconds,
-                 "bound_seconds": bound_seconds, "cover_matrix": mat}
+                 "bound_seconds": bound_seconds, "cover_matrix": mat, "seconds": dict(timer.seconds),
+                 "clearance_seconds": site_model.stats["seconds"], "drivable": len(junction),
+                 "useful": len(useful), "lattice_states": lattice.reached,
+                 "reach_whole_pairs": table.reach_whole, "clear_whole_pairs": len(table.whole_cand)}
     _LAST_INFO.clear()
     _LAST_INFO.update(plan_info)
     return plan

@@ -23,7 +23,9 @@ that numbers rounded for the plan file still satisfy the bound.
 
 :meth:`ReachModel.check` returns a bit mask per point (0 = reachable); the
 bits name the violated constraint so that the planner can explain what it
-could not cover.
+could not cover. The clearance bits (:data:`BOOM`, :data:`PAD`, :data:`ACCESS`)
+belong to the same mask; the clearance stage sets them. Later stages may add
+bits of their own in the same way.
 """
 
 from __future__ import annotations
@@ -47,12 +49,19 @@ STABILITY = 64  #: stability margin too small at the mission force
 STABILITY_FREE = 128  #: stability margin too small with no contact force
 SERVO = 256  #: the servos holding the deflected boom on the point (pressing) would leave the limits
 
+#: clearance bits (``spec/plan.md``: a clear stroke), set by the planner's clearance stage
+#: (:mod:`planner.strokeclear`, :mod:`planner.uncovered`), not by :meth:`ReachModel.check`
+BOOM = 512  #: the boom would pass through (or within the clearance of) a solid
+PAD = 1024  #: the pad would touch (or come within the clearance of) a solid other than its face
+ACCESS = 2048  #: no clear boom move from stowed to the stroke (the ray move meets a solid)
+
 #: room the servos keep inside the yaw and pitch limits while pressing [rad]: the admittance and the
 #: approach move the boom along the face normal, and the controller's limit bounds slow it near a limit
 SERVO_RESERVE = 0.05
 
-#: the bits in the order used to explain failures
+#: the bits in the order used to explain failures (reach; then the clearance bits)
 ALL_BITS = (EXT_MAX, EXT_MIN, PITCH_MAX, PITCH_MIN, YAW, ALIGN, STABILITY, STABILITY_FREE, SERVO)
+CLEAR_BITS = (BOOM, PAD, ACCESS)
 
 
 def servo_joints(robot: RobotParams, gravity: float, qyaw, pitch, ext, fx, fy, fz):

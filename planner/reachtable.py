@@ -25,6 +25,7 @@ from planner.coverage import Lane, face_point, sample_params
 from planner.field import Scenario
 from planner.reach import ReachModel
 from planner.strokeclear import (
+    above_envelope,
     cells_clear,
     envelope_clear,
     lane_pad_cells,
@@ -88,6 +89,21 @@ def candidates_near(scenario: Scenario, poses: np.ndarray) -> dict[int, np.ndarr
         idx = np.asarray(tree.query_ball_point(panel.center[:2], radius), dtype=np.int64)
         out[k] = np.sort(idx)
     return out
+
+
+def _expand(row_owner: np.ndarray, blockers: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """``(rows, solids)`` pairs: every row ``m`` gets the solids that blocked its owner ``row_owner[m]``."""
+    owners, solids = blockers
+    if not len(owners):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    order = np.argsort(owners, kind="stable")
+    owners, solids = owners[order], solids[order]
+    start = np.searchsorted(owners, row_owner, side="left")
+    stop = np.searchsorted(owners, row_owner, side="right")
+    counts = stop - start
+    rows = np.repeat(np.arange(len(row_owner)), counts)
+    offs = np.repeat(start - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    return rows, solids[np.arange(int(counts.sum())) + offs]
 
 
 def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, model: ReachModel,
@@ -161,11 +177,23 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
         idx = np.flatnonzero(keep)
         if len(idx):
             uc, inv = np.unique(ci[idx], return_inverse=True)
-            env = envelope_clear(site, scenario, k, [lanes[i] for i in lane_ids], poses[cands[uc]])
-            rest = idx[~env[inv]]
-            if len(rest):
+            env, decided, b_blk, a_blk = envelope_clear(site, scenario, k, [lanes[i] for i in lane_ids],
+                                                        poses[cands[uc]])
+            # the ray access envelope failed, the boom's did not: the access from above, face-wide
+            boom_ok = decided.copy()
+            boom_ok[np.unique(b_blk[0])] = False
+            retry = np.flatnonzero(boom_ok & ~env)
+            if len(retry):
+                above, _, _ = above_envelope(site, scenario, k, [lanes[i] for i in lane_ids],
+                                             poses[cands[uc[retry]]])
+                env[retry[above]] = True
+            for sel, restricted in ((~env[inv] & decided[inv], True), (~decided[inv], False)):
+                rest = idx[sel]
+                if not len(rest):
+                    continue
+                pairs = (_expand(inv[sel], b_blk), _expand(inv[sel], a_blk)) if restricted else (None, None)
                 ok, _ = strokes_clear(site, scenario, k, poses[cands[ci[rest]]], pts[li[rest], 0],
-                                      pts[li[rest], -1])
+                                      pts[li[rest], -1], boom_pairs=pairs[0], access_pairs=pairs[1])
                 keep[rest[~ok]] = False
         w_cand.append(cands[ci[keep]])
         w_lane.append(lane_arr[li[keep]])

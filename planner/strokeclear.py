@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner import timing
-from planner.boompath import RAY_DEVIATION, SAMPLE_GAP
+from planner.boompath import ABOVE_ANGLE, ABOVE_RESERVE, RAY_DEVIATION, SAMPLE_GAP
 from planner.clearance import NONE, SiteModel
 from planner.coverage import Lane, face_point
 from planner.field import Panel, Scenario
@@ -47,6 +47,9 @@ from wbc.kinematics import forward, inverse, pivot_position
 #: angular margin [rad] inside the joint limits (and extension margin [m] beyond the shortest boom)
 #: within which a face's standoffs count as never clipped by the runner's aim
 ENVELOPE_ANGLE = 0.05
+#: :func:`above_envelope`: points sampled along each edge (the pitch and extension between them are
+#: bounded from the midpoints)
+EDGE_SAMPLES = 5
 
 
 def access_radius(scenario: Scenario) -> float:
@@ -179,14 +182,19 @@ def outer_ends(panel: Panel, lanes: list[Lane], axis: str) -> np.ndarray:
 
 
 def envelope_clear(site: SiteModel, scenario: Scenario, panel_index: int, lanes: list[Lane],
-                   poses: np.ndarray) -> np.ndarray:
-    """(C,) bool: from each base pose (C, 3) every stroke of the face is clear and accessible at its ends.
+                   poses: np.ndarray):
+    """Every stroke of a face at once, from each base pose (C, 3): clear and accessible at its ends?
 
     Two shapes per pose: the hull of the pivot and the outer lanes' ends and standoffs (swept by
     ``boom_radius``: it holds every stroke's pyramid), and the hull of the pivot and the outer
     standoffs (swept by :func:`access_radius`: it holds every stroke end's access capsule). A pose
-    from which some standoff of the face would be clipped to the joint limits is left to the
-    stroke-by-stroke checks (``False``): clipping bends the region out of these hulls.
+    from which some standoff of the face could be clipped to the joint limits is not decided here:
+    clipping bends the region out of these hulls.
+
+    Returns:
+        ``(ok (C,), decided (C,), boom_blockers, access_blockers)``: ``ok`` where both hulls are clear;
+        ``decided`` where no clipping can occur, so that only the blockers (``(pose rows, solids)`` of
+        each hull) can block a stroke of the face (:func:`strokes_clear`'s ``pairs``).
     """
     panel = scenario.panels[panel_index]
     r = scenario.robot
@@ -196,33 +204,118 @@ def envelope_clear(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
     offs = np.broadcast_to(standoff(ends, panel), (n, 4, 3))
     boom = np.concatenate([piv[:, None, :], np.broadcast_to(ends, (n, 4, 3)), offs], axis=1)
     acc = np.concatenate([piv[:, None, :], offs], axis=1)
-    own = np.full(n, panel_index)
     # joints of the corners' standoffs well inside the limits (the face's other standoffs then are too:
     # the margin covers the joints' curvature over a face)
     q = inverse(poses[:, None, :], offs, r)
     span = float(np.linalg.norm(ends - ends.mean(axis=0), axis=1).max())
     lo = np.asarray(r.joint_lower) + [ENVELOPE_ANGLE, ENVELOPE_ANGLE, span]
     hi = np.asarray(r.joint_upper) - [ENVELOPE_ANGLE, ENVELOPE_ANGLE, 0.0]
-    inside = np.all((q >= lo) & (q <= hi), axis=(1, 2))
+    decided = np.all((q >= lo) & (q <= hi), axis=(1, 2))
+    idx = np.flatnonzero(decided)
     ok = np.zeros(n, dtype=bool)
-    idx = np.flatnonzero(inside)
-    if len(idx):
-        ok1, _ = site.clear(boom[idx], r.boom_radius, own=own[idx])
-        idx = idx[ok1]
-    if len(idx):
-        ok2, _ = site.clear(acc[idx], access_radius(scenario), own=own[idx])
-        ok[idx[ok2]] = True
-    return ok
+    empty = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+    if not len(idx):
+        return ok, decided, empty, empty
+    own = np.full(len(idx), panel_index)
+    ok1, _, (b_rows, b_sol) = site.clear(boom[idx], r.boom_radius, own=own, blockers=True)
+    ok2, _, (a_rows, a_sol) = site.clear(acc[idx], access_radius(scenario), own=own, blockers=True)
+    ok[idx] = ok1 & ok2
+    # a hull that reaches the ground: leave it to the strokes (the ground is checked there anyway)
+    return ok, decided, (idx[b_rows], b_sol), (idx[a_rows], a_sol)
+
+
+def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes: list[Lane],
+                   poses: np.ndarray):
+    """The access from above to every stroke end of a face at once, from each base pose (C, 3).
+
+    The stroke ends lie on two edges of the face's lane rectangle. Along each edge the aimed
+    standoffs' joints are sampled at :data:`EDGE_SAMPLES` points (the yaw is monotone along a
+    straight edge; the pitch and the extension between samples are bounded from the midpoints), and
+    the regions of :func:`above_shapes` over the whole edge are held by three hulls of columns of
+    points, one column per sample, scaled out by the cosines of the half yaw and pitch steps so that
+    they circumscribe the spherical patches between them: the boom's wedge from the pivot (swept by
+    the boom radius and the ray deviation), the band of the pad's arcs (inner points at the shortest
+    extension), and the fan of the raised rays (both swept by :func:`access_radius`).
+
+    Returns:
+        ``(ok (C,), decided (C,), blockers)``: ``decided`` where no standoff is clipped (else the
+        strokes decide), ``blockers`` ``(pose rows, solids)`` of every failing hull.
+    """
+    panel = scenario.panels[panel_index]
+    r = scenario.robot
+    axis = scenario.mission.stroke_axis
+    offs = [ln.offset for ln in lanes]
+    lo_off, hi_off = min(offs), max(offs)
+    half = lanes[0].half_length
+    n = len(poses)
+    piv = pivot_position(poses, r)
+    ok = np.ones(n, dtype=bool)
+    decided = np.ones(n, dtype=bool)
+    rows_all, sol_all = [], []
+    boom_r = r.boom_radius + RAY_DEVIATION + 0.5 * SAMPLE_GAP
+    acc_r = access_radius(scenario)
+    top_limit = r.pitch_limits[1] - ABOVE_RESERVE
+    for end in (-half, half):
+        fine = np.linspace(lo_off, hi_off, 2 * EDGE_SAMPLES - 1)  # the samples and the midpoints between
+        pts = face_point(panel, axis, fine, np.full(len(fine), end))
+        s, clipped = aim(poses[:, None, :], pts[None], panel, r)  # (C, 2E-1, 3)
+        decided &= ~clipped.any(axis=1)
+        q_all = inverse(poses[:, None, :], s, r)
+        q, q_mid = q_all[:, ::2], q_all[:, 1::2]
+        psi = poses[:, 2:3] + q[..., 0]
+        psi = psi[:, :1] + np.angle(np.exp(1j * (psi - psi[:, :1])))  # unwrapped about the first
+        # how far pitch and extension stray from the chords between samples (pitch either way; the
+        # extension, convex along a straight edge, only inward)
+        m_th = np.abs(q_mid[..., 1] - 0.5 * (q[:, :-1, 1] + q[:, 1:, 1])).max(axis=1, initial=0.0) + 1e-4
+        m_e = np.maximum(0.5 * (q[:, :-1, 2] + q[:, 1:, 2]) - q_mid[..., 2], 0.0).max(axis=1, initial=0.0) + 1e-3
+        th = q[..., 1]
+        t_lo = th - m_th[:, None]
+        t_top = np.maximum(np.minimum(th + ABOVE_ANGLE, top_limit), th) + m_th[:, None]
+        e = q[..., 2]
+        # circumscribe: half the yaw step between samples and half the pitch step of each column
+        half_psi = 0.5 * np.abs(np.diff(psi, axis=1)).max(axis=1, initial=0.0)  # (C,)
+
+        def column(t0, t1, n_t, radius, scale=True):
+            ts = t0[..., None] + np.linspace(0.0, 1.0, n_t) * (t1 - t0)[..., None]  # (C, E, n_t)
+            ps = np.broadcast_to(psi[..., None], ts.shape)
+            f = 1.0
+            if scale:
+                step = 0.5 * (t1 - t0)[..., None] / max(1, n_t - 1)
+                f = (1.0 + 1e-3) / (np.cos(half_psi)[:, None, None] * np.cos(step)) * np.ones_like(ts)
+            d = np.stack([np.cos(ts) * np.cos(ps), np.cos(ts) * np.sin(ps), np.sin(ts)], axis=-1)
+            return (piv[:, None, None, :] + (radius[..., None] * f)[..., None] * d).reshape(n, -1, 3)
+
+        wedge = np.concatenate([piv[:, None, :], column(t_lo, t_top, 4, e)], axis=1)
+        band = np.concatenate([column(t_lo, t_top, 3, np.maximum(e - m_e[:, None], 0.0), scale=False),
+                               column(t_lo, t_top, 3, e)], axis=1)
+        raised = np.concatenate([piv[:, None, :], column(t_top - 2.0 * m_th[:, None], t_top, 2, e)], axis=1)
+        idx = np.flatnonzero(ok & decided)
+        for shape, radius in ((wedge, boom_r), (band, acc_r), (raised, acc_r)):
+            if not len(idx):
+                break
+            good, _, (rows, sol) = site.clear(shape[idx], radius, own=np.full(len(idx), panel_index),
+                                               blockers=True)
+            ok[idx[~good]] = False
+            rows_all.append(idx[rows])
+            sol_all.append(sol)
+            idx = idx[good]
+    ok &= decided
+    cat = np.concatenate
+    blockers = (cat(rows_all) if rows_all else np.zeros(0, dtype=np.int64),
+                cat(sol_all) if sol_all else np.zeros(0, dtype=np.int64))
+    return ok, decided, blockers
 
 
 def strokes_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
-                  t0: np.ndarray, t1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                  t0: np.ndarray, t1: np.ndarray, boom_pairs: tuple | None = None,
+                  access_pairs: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(N,) bool: the stroke ``t0 -> t1`` (N, 3) is clear from base pose (N, 3), its ends accessible.
 
     Boom pyramid ``P; T0 T1 S1 S0`` swept by ``boom_radius``, then the access capsules ``P S0`` and
     ``P S1``. A stroke whose standoffs the runner would clip to the joint limits anywhere along it
-    is not decided here (``False``): :func:`cells_clear` does that cell by cell. Returns
-    ``(ok, culprit)``.
+    is not decided here (``False``): :func:`cells_clear` does that cell by cell. ``boom_pairs`` and
+    ``access_pairs`` (``(rows, solids)``) restrict the solids checked, as :func:`envelope_clear`'s
+    blockers may. Returns ``(ok, culprit)``.
     """
     panel = scenario.panels[panel_index]
     r = scenario.robot
@@ -234,14 +327,21 @@ def strokes_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: 
     _, cm = aim(poses, mid, panel, r)
     own = np.full(n, panel_index)
     pyr = np.stack([piv, t0, t1, s1, s0], axis=1)
-    ok, cul = site.clear(pyr, r.boom_radius, own=own)
+    ok, cul = site.clear_fans(pyr, r.boom_radius, own=own, pairs=boom_pairs)
     ok &= ~(c0 | c1 | cm) & (_segment_distance(piv, standoff(t0, panel), standoff(t1, panel))
                              >= r.extension_limits[0] + ENVELOPE_ANGLE)
-    for s in (s0, s1):
+    for t in (t0, t1):
         idx = np.flatnonzero(ok)
         if not len(idx):
             break
-        ok_a, cul_a = site.clear(np.stack([piv[idx], s[idx]], axis=1), access_radius(scenario), own=own[idx])
+        sub = None
+        if access_pairs is not None:
+            where = np.full(n, -1, dtype=np.int64)
+            where[idx] = np.arange(len(idx))
+            rows, sol = (np.asarray(x, dtype=np.int64) for x in access_pairs)
+            m = where[rows] >= 0
+            sub = (where[rows[m]], sol[m])
+        ok_a, cul_a = access_clear(site, scenario, panel_index, poses[idx], t[idx], pairs=sub)
         ok[idx] = ok_a
         cul[idx] = cul_a
     return ok, cul
@@ -254,15 +354,69 @@ def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray
     return np.linalg.norm(a + t[:, None] * ab - p, axis=1)
 
 
+def above_shapes(poses: np.ndarray, aimed: np.ndarray, robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The regions an access from above sweeps to the aimed standoffs ``aimed`` (N, 3) from base ``poses``.
+
+    The boom extends along the ray :func:`planner.boompath.above_pitch` higher, then comes down at the
+    standoff's extension, in the boom's vertical plane. Returns ``(sector (N, 7, 3), arc (N, 6, 3), ray
+    (N, 2, 3))``: the pivot with a polygon circumscribing the arc (the boom), that polygon alone (the
+    pad coming down), the pivot and the raised standoff (the boom and pad extending).
+    """
+    q = inverse(poses, aimed, robot)
+    piv = pivot_position(poses, robot)
+    top = np.minimum(q[:, 1] + ABOVE_ANGLE, robot.pitch_limits[1] - ABOVE_RESERVE)
+    top = np.maximum(top, q[:, 1])
+    psi = poses[:, 2] + q[:, 0]
+    e = q[:, 2]
+    step = (top - q[:, 1]) / 4.0
+    arc = []
+    angles = [(q[:, 1], e)] + [(q[:, 1] + step * (j + 0.5), e / np.cos(0.5 * step)) for j in range(4)] + [(top, e)]
+    for th, rad in angles:
+        d = np.stack([np.cos(th) * np.cos(psi), np.cos(th) * np.sin(psi), np.sin(th)], axis=1)
+        arc.append(piv + rad[:, None] * d)
+    arc = np.stack(arc, axis=1)
+    return (np.concatenate([piv[:, None, :], arc], axis=1), arc, np.stack([piv, arc[:, -1]], axis=1))
+
+
+def access_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
+                 points: np.ndarray, pairs: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) bool: a clear access move from stowed reaches the aimed standoff of face ``points`` (N, 3)
+    from base ``poses`` (N, 3), and leaves it the reverse way.
+
+    The ray move (the capsule of :func:`access_radius` from the pivot to the standoff; ``pairs``
+    restricts its solids, as :func:`envelope_clear`'s blockers may), else the access from above
+    (:func:`above_shapes` swept by the same radius; only where the turn at the shortest extension is
+    clear in every direction, :func:`swing_clear`). Returns ``(ok, culprit)`` (the ray's culprit
+    where neither is clear).
+    """
+    panel = scenario.panels[panel_index]
+    r = scenario.robot
+    piv = pivot_position(poses, r)
+    s, _ = aim(poses, points, panel, r)
+    own = np.full(len(poses), panel_index)
+    ok, cul = site.clear_fans(np.stack([piv, s], axis=1), access_radius(scenario), own=own, pairs=pairs)
+    rest = np.flatnonzero(~ok)
+    if len(rest):
+        rest = rest[swing_clear(site, scenario, poses[rest])[0]]
+    if len(rest):
+        sector, arc, ray = above_shapes(poses[rest], s[rest], r)
+        boom_r = r.boom_radius + RAY_DEVIATION + 0.5 * SAMPLE_GAP
+        ok_a = np.ones(len(rest), dtype=bool)
+        for shape, radius, fan in ((sector, boom_r, True), (arc, access_radius(scenario), False),
+                                   (ray, access_radius(scenario), True)):
+            idx = np.flatnonzero(ok_a)
+            if len(idx):
+                check = site.clear_fans if fan else site.clear
+                ok_a[idx] = check(shape[idx], radius, own=own[rest][idx])[0]
+        ok[rest] = ok_a
+    return ok, np.where(ok, NONE, cul)
+
+
 def points_accessible(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
                       points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(N,) bool: the ray move from stowed reaches the aimed standoff of ``points`` (N, 3) from base
-    ``poses`` (N, 3) (the capsule of :func:`access_radius` from the pivot to it is clear)."""
-    panel = scenario.panels[panel_index]
-    piv = pivot_position(poses, scenario.robot)
-    s, _ = aim(poses, points, panel, scenario.robot)
-    return site.clear(np.stack([piv, s], axis=1), access_radius(scenario),
-                      own=np.full(len(poses), panel_index))
+    """(N,) bool: an access move from stowed reaches the aimed standoff of ``points`` (N, 3) from base
+    ``poses`` (N, 3) (:func:`access_clear`)."""
+    return access_clear(site, scenario, panel_index, poses, points)
 
 
 def cells_clear(site: SiteModel, scenario: Scenario, panel_index: int, pose: np.ndarray,
@@ -284,13 +438,15 @@ def cells_clear(site: SiteModel, scenario: Scenario, panel_index: int, pose: np.
     piv = pivot_position(poses, r)
     s, _ = aim(poses, points, panel, r)
     pyr = np.stack([piv[:-1], points[:-1], points[1:], s[1:], s[:-1]], axis=1)
-    c_ok, c_cul = site.clear(pyr, r.boom_radius, own=np.full(n, panel_index))
-    p_ok, p_cul = site.clear(np.stack([piv, s], axis=1), access_radius(scenario),
-                             own=np.full(len(points), panel_index))
+    c_ok, c_cul = site.clear_fans(pyr, r.boom_radius, own=np.full(n, panel_index))
+    p_ok, p_cul = access_clear(site, scenario, panel_index, poses, points)
     return c_ok, c_cul, p_ok, p_cul
 
 
 __all__ = [
+    "above_envelope",
+    "above_shapes",
+    "access_clear",
     "access_radius",
     "aim",
     "cells_clear",

@@ -6,10 +6,15 @@ candidate stance generated near the face, including the ones whose
 footprint collides and the ones that could not be driven to. The reason
 names, in this order of precedence:
 
-1. stances that would reach the points but cannot be driven to;
-2. stances that would reach the points but whose footprint is blocked
+1. stances that would reach the points, clear, but cannot be driven to ("no
+   stance that can be driven to reaches it");
+2. stances that can be driven to and reach the points, but not clear: the
+   clearance failure most of them share, with the solids that cause it ("the
+   boom would pass through (or within 0.05 m of) panel A0-02 from every stance
+   that reaches it", the pad, or the boom move from stowed);
+3. stances that would reach the points but whose footprint is blocked
    (``blocked by keep-out 'lander'``, ``panel 'A-03'``, ``the site bounds``);
-3. otherwise the constraints that fail from the collision-free stances that
+4. otherwise the constraints that fail from the collision-free stances that
    come closest (fewest violated constraints): boom reach, pitch or yaw
    limits, wrist alignment, stability margin.
 
@@ -24,14 +29,19 @@ import math
 
 import numpy as np
 
-from planner.collision import FootprintChecker
+from planner.clearance import NONE, SiteModel
+from planner.collision import plan_checker
 from planner.coverage import face_point
 from planner.field import Scenario
 from planner.reach import (
+    ACCESS,
     ALIGN,
     ALL_BITS,
+    BOOM,
+    CLEAR_BITS,
     EXT_MAX,
     EXT_MIN,
+    PAD,
     PITCH_MAX,
     PITCH_MIN,
     SERVO,
@@ -41,6 +51,9 @@ from planner.reach import (
     ReachModel,
 )
 from planner.reachtable import ReachTable, candidates_near
+from planner.strokeclear import axes, points_accessible, swing_clear
+from planner.timing import APPROACH_STANDOFF
+from wbc.kinematics import pivot_position
 
 #: uncovered areas below this are rounding, not gaps [m^2]
 AREA_EPS = 1e-6
@@ -48,6 +61,8 @@ AREA_EPS = 1e-6
 MAX_POINTS = 400
 #: at most this many candidate stances examined per panel for the reason text
 MAX_REASON_CANDIDATES = 600
+#: at most this many reaching candidates per point get the clearance checks of the reason text
+CLEAR_PAIRS_PER_POINT = 40
 
 
 def _bit_text(bit: int, scenario: Scenario) -> str:
@@ -139,19 +154,20 @@ def _uncovered_points(scenario: Scenario, lanes, table: ReachTable, pieces, k: i
 def explain_uncovered(scenario: Scenario, lanes, table: ReachTable, pieces, all_poses: np.ndarray,
                       free: np.ndarray, fposes: np.ndarray, banned: set[int],
                       drive_failures: dict[int, str], model: ReachModel,
-                      covered: dict[int, float] | None = None) -> list[dict]:
+                      covered: dict[int, float] | None = None, site: SiteModel | None = None) -> list[dict]:
     """The ``uncovered`` list of the plan: one entry per panel not fully covered.
 
     Args:
         scenario: the scenario.
         lanes, table: coverage lanes and their reach table.
-        pieces: the strokes kept in the plan (:class:`planner.plan.Piece`).
+        pieces: the strokes kept in the plan (:class:`planner.assign.Piece`).
         all_poses: every candidate pose (M, 3), ``free`` its collision mask;
             ``fposes = all_poses[free]``, the indices the table and ``banned`` use.
         banned: candidates (``fposes`` indices) that could not be driven to.
         drive_failures: their drive error messages.
         model: the reachability model.
         covered: covered area [m^2] per panel index (None: nothing covered).
+        site: the collision model (built here when not given).
     """
     covered = covered or {}
     free_idx = np.flatnonzero(free)
@@ -169,7 +185,8 @@ def explain_uncovered(scenario: Scenario, lanes, table: ReachTable, pieces, all_
             continue
         if near is None:
             near = candidates_near(scenario, all_poses)
-            checker = FootprintChecker(scenario)
+            checker = plan_checker(scenario)
+            site = SiteModel(scenario) if site is None else site
             # lanes and strokes by panel, once (a scan per uncovered panel would be quadratic)
             lanes_of: dict[int, list[int]] = {}
             for i, ln in enumerate(lanes):
@@ -184,24 +201,84 @@ def explain_uncovered(scenario: Scenario, lanes, table: ReachTable, pieces, all_
         cands = near[k]
         if len(cands) > MAX_REASON_CANDIDATES:  # a diagnosis: an even, deterministic subset suffices
             cands = cands[np.linspace(0, len(cands) - 1, MAX_REASON_CANDIDATES).round().astype(int)]
-        reason = _reason(scenario, model, checker, all_poses, cands, usable, undrivable, free, pts,
-                         panel.normal)
+        reason = _reason(scenario, model, site, checker, all_poses, cands, usable, undrivable, free, pts, k)
         out.append({"panel": panel.id, "area": float(round(area, 6)) + 0.0, "reason": f"{where}: {reason}"})
     return out
 
 
-def _reason(scenario, model, checker, all_poses, cands, usable, undrivable, free, pts, normal) -> str:
+def _clear_codes(scenario: Scenario, site: SiteModel, poses: np.ndarray, pts: np.ndarray, k: int,
+                 ok: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Clearance bits and culprits (C, P) of the reachable (candidate, point) pairs ``ok`` (C, P).
+
+    Per point: the seated pad (stance-independent), the boom segment from the pivot to the point, the
+    access capsule to the point's standoff (and the turn at the shortest extension). At most
+    :data:`CLEAR_PAIRS_PER_POINT` candidates per point are examined (the others keep code 0).
+    """
+    n_c, n_p = ok.shape
+    code = np.zeros((n_c, n_p), dtype=np.int64)
+    cul = np.full((n_c, n_p), -1, dtype=np.int64)
+    if not ok.any():
+        return code, cul
+    panel = scenario.panels[k]
+    r = scenario.robot
+    h = 0.5 * r.pad_width
+    along, lateral = axes(panel, scenario.mission.stroke_axis)
+    box = []
+    for sa in (-h, h):
+        for sl in (-h, h):
+            c = pts + sa * along + sl * lateral
+            box += [c, c + APPROACH_STANDOFF * panel.normal]
+    pad_ok, pad_cul = site.clear(np.stack(box, axis=1), 0.0, own=np.full(n_p, k))
+    keep = ok & (np.cumsum(ok, axis=0) <= CLEAR_PAIRS_PER_POINT)
+    ci, pi = np.nonzero(keep)
+    swing_ok, swing_cul = swing_clear(site, scenario, poses)
+    piv = pivot_position(poses[ci], r)
+    b_ok, b_cul = site.clear(np.stack([piv, pts[pi]], axis=1), r.boom_radius, own=np.full(len(ci), k))
+    a_ok, a_cul = points_accessible(site, scenario, k, poses[ci], pts[pi])
+    a_cul = np.where(a_ok, swing_cul[ci], a_cul)
+    a_ok &= swing_ok[ci]
+    code[ci, pi] = (np.where(b_ok, 0, BOOM) | np.where(pad_ok[pi], 0, PAD) | np.where(a_ok, 0, ACCESS))
+    cul[ci, pi] = np.where(~b_ok, b_cul, np.where(~pad_ok[pi], pad_cul[pi], a_cul))
+    return code, cul
+
+
+def _clear_text(bit: int, names: list[str], scenario: Scenario) -> str:
+    c = scenario.mission.clearance
+    what = " or ".join(names) if names else "a solid"
+    return {
+        BOOM: f"the boom would pass through (or within {c:g} m of) {what} from every stance that reaches it",
+        PAD: f"the pad would touch (or come within {c:g} m of) {what} from every stance that reaches it",
+        ACCESS: f"no clear boom move from stowed to it: the boom or pad would meet {what} on the way, from "
+        "every stance that reaches it",
+    }[bit]
+
+
+def _reason(scenario, model, site, checker, all_poses, cands, usable, undrivable, free, pts, k) -> str:
+    normal = scenario.panels[k].normal
     reach_m = scenario.robot.extension_limits[1]
     if len(cands) == 0:
         return f"no candidate stance within boom reach ({reach_m:g} m) of the face"
     code = model.check(all_poses[cands][:, None, :], pts[None], normal)
-    ok = code == 0
+    reach_ok = code == 0
+    ccode, ccul = _clear_codes(scenario, site, all_poses[cands], pts, k, reach_ok & (free[cands][:, None]))
+    ok = reach_ok & (ccode == 0)
     use, drv, col = usable[cands], undrivable[cands], ~free[cands]
     by_usable = ok[use].any(axis=0) if use.any() else np.zeros(len(pts), dtype=bool)
     rest = ~by_usable
     if drv.any() and (ok[drv][:, rest].any()):
-        return ("reachable only from stances the rover cannot drive to (walled off by obstacles, or no "
-                "collision-free Reeds-Shepp path found)")
+        return ("no stance that can be driven to reaches it: the stances that reach it clear are walled off "
+                "from the start pose, or the drive lattice found no drive to them")
+    if use.any() and reach_ok[use][:, rest].any():
+        # reached, but not clear, from every usable stance: the most frequent clearance failure, named
+        c, u = ccode[use][:, rest], ccul[use][:, rest]
+        hit = reach_ok[use][:, rest] & (c != 0)
+        counts = {b: int(((c & b) != 0)[hit].sum()) for b in CLEAR_BITS}
+        bit = max(CLEAR_BITS, key=lambda b: (counts[b], -b))
+        if counts[bit] > 0:
+            who = u[hit & ((c & bit) != 0)]
+            vals, n = np.unique(who[who != NONE], return_counts=True)
+            names = [site.culprit_name(int(v)) for v in vals[np.argsort(-n, kind="stable")][:2]]
+            return _clear_text(bit, names, scenario)
     if col.any() and ok[col][:, rest].any():
         hit_rows = np.flatnonzero(ok[col][:, rest].any(axis=1))
         names: list[str] = []
@@ -209,7 +286,8 @@ def _reason(scenario, model, checker, all_poses, cands, usable, undrivable, free
             for n in checker.colliding(all_poses[j]):
                 if n not in names:
                     names.append(n)
-        return f"reachable only from stances blocked by {_obstacle_text(names)}"
+        return (f"reachable only from stances blocked by {_obstacle_text(names)} (the rover keeps "
+                f"{scenario.mission.clearance:g} m from panels and tall keep-outs)")
     pool = use if use.any() else np.ones(len(cands), dtype=bool)
     c = code[pool][:, rest] if rest.any() else code[pool]
     if c.size == 0:
