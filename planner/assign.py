@@ -19,6 +19,10 @@ from planner.reachtable import ReachTable
 from wbc.kinematics import inverse
 
 
+#: faces whose ground lines lie within this of each other [m] count as one row when ordering strokes
+ROW_LINE = 1.0
+
+
 @dataclass
 class Piece:
     """A stroke before ordering: a lane (or part of one) assigned to a candidate stance.
@@ -139,10 +143,26 @@ def order_strokes(scenario: Scenario, lanes, table: ReachTable, pose: np.ndarray
     for p in pieces:
         by_panel.setdefault(lanes[p.lane].panel, []).append(p)
     panel_yaw = {k: float(np.mean([yaw_mid[id(p)] for p in ps])) for k, ps in by_panel.items()}
+    # faces in one row (same azimuth, on one ground line) are done together, the nearest row first, each
+    # row swept by yaw, every other row backwards: a move between rows (reaching over the nearer one)
+    # is the one the boom has to go around, so there are as few as the rows
+    rows: dict[tuple, list[int]] = {}
+    for k in by_panel:
+        panel = scenario.panels[k]
+        nxy = panel.normal[:2]
+        norm = float(np.hypot(*nxy))
+        line = round(float(nxy @ panel.center[:2]) / norm / ROW_LINE, 0) if norm > 1e-9 else 0.0
+        rows.setdefault((round(panel.azimuth % (2 * np.pi), 2) if norm > 1e-9 else -1.0, line), []).append(k)
+    dist = {key: min(float(np.hypot(*(scenario.panels[k].center[:2] - pose[:2]))) for k in ks)
+            for key, ks in rows.items()}
+    panel_order: list[tuple[int, bool]] = []
+    for i, key in enumerate(sorted(rows, key=lambda key: (dist[key], key))):
+        ks = sorted(rows[key], key=lambda k: (panel_yaw[k], k))
+        panel_order.extend((k, i % 2 == 1) for k in (ks if i % 2 == 0 else ks[::-1]))
     ordered: list[Piece] = []
-    for k in sorted(by_panel, key=lambda k: (panel_yaw[k], k)):
+    for k, down in panel_order:
         ps = sorted(by_panel[k], key=lambda p: (lanes[p.lane].index, p.k0))
-        if len(ps) > 1 and yaw_mid[id(ps[0])] > yaw_mid[id(ps[-1])]:
+        if len(ps) > 1 and (yaw_mid[id(ps[0])] > yaw_mid[id(ps[-1])]) != down:
             ps = sorted(ps, key=lambda p: (-lanes[p.lane].index, p.k0))
         ordered.extend(ps)
     out: list[tuple[Piece, bool]] = []

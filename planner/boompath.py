@@ -54,6 +54,10 @@ OWN_RANGE = 0.15
 #: far inside the upper pitch limit [rad]
 ABOVE_ANGLE = 0.6
 ABOVE_RESERVE = 0.05
+#: :func:`moves_waypoints`: configurations per move of its quick hull test, and the largest spread
+#: [m] of the boom between two of them for the test to apply
+HULL_SAMPLES = 7
+HULL_EPS = 0.05
 #: yaw detours tried [rad] (turn aside by this, change pitch and extension, turn back)
 DETOURS = (0.5, -0.5, 1.0, -1.0, 1.5, -1.5)
 #: RRT-Connect: iteration cap, range [rad or m], motion validation step [rad or m]
@@ -191,10 +195,17 @@ class MoveChecker:
             q = w
         if not legs:
             return True
-        coarse = np.vstack([self.samples(a, b, COARSE_GAP)[1:] for a, b in legs])
-        if not self.configs_clear(coarse, grow=0.0)[0].all():
+        coarse = [self.samples(a, b, COARSE_GAP) for a, b in legs]
+        if not self.configs_clear(np.vstack([c[1:] for c in coarse]), grow=0.0)[0].all():
             return False
-        ok, _ = self.configs_clear(np.vstack([self.samples(a, b)[1:] for a, b in legs]))
+        # pieces between the coarse samples, each decided at once by its hulls where it can be
+        pieces = [(c[i], c[i + 1]) for c in coarse for i in range(len(c) - 1)]
+        own = np.broadcast_to(self.own if len(self.own) else np.array([-1]), (len(pieces), max(1, len(self.own))))
+        done = _hull_clear(self, pieces, np.ascontiguousarray(own))
+        rest = [pieces[i] for i in np.flatnonzero(~done)]
+        if not rest:
+            return True
+        ok, _ = self.configs_clear(np.vstack([self.samples(a, b)[1:] for a, b in rest]))
         return bool(ok.all())
 
 
@@ -234,24 +245,73 @@ def moves_waypoints(site, base_pose: Sequence[float], legs: Sequence[tuple[np.nd
     chk = MoveChecker(model, base_pose)
     owns = [own_panels(model, base_pose, [qa, qb]) for qa, qb in legs]
     width = max([1] + [len(o) for o in owns])
+    own_arr = np.array([o + [-1] * (width - len(o)) for o in owns], dtype=np.int64).reshape(len(legs), width)
+    lo, hi = chk.lo - 1e-9, chk.hi + 1e-9
+    inside = np.array([bool(np.all(np.asarray(qb) >= lo) and np.all(np.asarray(qb) <= hi)) for _, qb in legs])
+    short = _hull_clear(chk, legs, own_arr) & inside
     rows, own_rows, ranges = [], [], []
     n = 0
-    for (qa, qb), o in zip(legs, owns, strict=True):
+    for m, (qa, qb) in enumerate(legs):
+        if short[m] or not inside[m]:
+            ranges.append((n, n))
+            continue
         q = chk.samples(qa, qb)[1:]
-        inside = bool(np.all(np.asarray(qb) >= chk.lo - 1e-9) and np.all(np.asarray(qb) <= chk.hi + 1e-9))
         rows.append(q)
-        own_rows.append(np.broadcast_to(np.array(o + [-1] * (width - len(o)), dtype=np.int64), (len(q), width)))
-        ranges.append((n, n + len(q), inside))
+        own_rows.append(np.broadcast_to(own_arr[m], (len(q), width)))
+        ranges.append((n, n + len(q)))
         n += len(q)
     ok = np.zeros(0, dtype=bool)
     if n:
         ok, _ = chk.configs_clear(np.vstack(rows), own=np.vstack(own_rows))
     out = []
-    for (qa, qb), o, (i0, i1, inside) in zip(legs, owns, ranges, strict=True):
-        if inside and bool(ok[i0:i1].all()):
+    for m, ((qa, qb), o, (i0, i1)) in enumerate(zip(legs, owns, ranges, strict=True)):
+        if inside[m] and (short[m] or bool(ok[i0:i1].all())):
             out.append([np.asarray(qb, dtype=float)])
         else:
             out.append(boom_waypoints(base_pose, qa, qb, model, own=o))
+    return out
+
+
+def _hull_clear(chk: MoveChecker, legs, own: np.ndarray) -> np.ndarray:
+    """(L,) bool: moves proven clear at once by the hulls of a few of their configurations.
+
+    Each move is sampled at :data:`HULL_SAMPLES` configurations; every point of the boom and pad moves
+    between two of them by at most twice ``eps``, so the move stays within ``eps`` of the hull of the
+    samples' booms (the pivot and their tips) and of the hull of their pad corners. Where ``eps`` is
+    small (:data:`HULL_EPS`), those two hulls, grown by it, decide the move; where a sample lies behind
+    an own face's plane, or ``eps`` is larger, the move is checked sample by sample.
+    """
+    n_legs = len(legs)
+    out = np.zeros(n_legs, dtype=bool)
+    if not n_legs:
+        return out
+    r = chk.robot
+    s = np.linspace(0.0, 1.0, HULL_SAMPLES)[None, :, None]
+    qa = np.array([a for a, _ in legs], dtype=float)[:, None, :]
+    qb = np.array([b for _, b in legs], dtype=float)[:, None, :]
+    q = chk.actual((qa + s * (qb - qa)).reshape(-1, 3))
+    base = np.broadcast_to(chk.base, (len(q), 3))
+    piv, tip = boom_points(base, q, r)
+    pad = air_pad(base, q, r).reshape(n_legs, HULL_SAMPLES, 4, 3)
+    tip = tip.reshape(n_legs, HULL_SAMPLES, 3)
+    step = np.maximum(np.linalg.norm(np.diff(tip, axis=1), axis=2).max(axis=1),
+                      np.linalg.norm(np.diff(pad, axis=1), axis=3).max(axis=(1, 2)))
+    eps = 0.5 * step + 1e-6
+    cand = eps <= HULL_EPS
+    for k in np.unique(own[own >= 0]).tolist():
+        p = chk.site.scenario.panels[k]
+        rows = np.any(own == k, axis=1)
+        behind = (((tip - p.center) @ p.normal).min(axis=1) < 0.0) | ((piv[0] - p.center) @ p.normal < 0.0)
+        cand &= ~(rows & behind)
+    idx = np.flatnonzero(cand)
+    if not len(idx):
+        return out
+    boom = np.concatenate([np.broadcast_to(piv[0], (len(idx), 1, 3)), tip[idx]], axis=1)
+    ok, _ = chk.site.clear(boom, r.boom_radius + eps[idx], own=own[idx])
+    idx = idx[ok]
+    if len(idx):
+        ok, _ = chk.site.clear(pad[idx].reshape(len(idx), -1, 3), eps[idx], own=own[idx])
+        out[idx[ok]] = True
     return out
 
 

@@ -47,6 +47,9 @@ GROUND = -2
 NONE = -1
 #: largest number of points of a query shape (coal scans the points of hulls this small)
 MAX_POINTS = 32
+#: shapes with at most this many points get the edge-axis test (larger ones go to coal directly: the
+#: test's cost grows with the points times the edges)
+SAT_MAX_POINTS = 2
 #: where :meth:`SiteModel.clear_fans` cuts a fan, as fractions of the way from its apex
 FAN_CUTS = (0.5, 0.75)
 #: distance kept beyond the clearance by default [m] (plan numbers are rounded to 1e-6 m)
@@ -268,7 +271,7 @@ class SiteModel:
                 dist = np.einsum("pkd,pfd->pkf", p, self.normals[s]) - self.offsets[s][:, None, :]
                 keep[sl] = dist.min(axis=1).max(axis=1) < reach[qi[sl]]
             qi, sj = qi[keep], sj[keep]
-        if len(qi) and k > 1:
+        if len(qi) and 1 < k <= SAT_MAX_POINTS:
             # 3. separating axes across the shape's edges from its first point and the solid's edges
             keep = np.zeros(len(qi), dtype=bool)
             for b0 in range(0, len(qi), PLANE_BATCH):
@@ -296,6 +299,7 @@ class SiteModel:
                 if culprit[i] >= 0 and not blockers:
                     continue  # already blocked by a solid of lower index
                 if i != last:
+                    # a new convex per shape (writing into one kept convex's points corrupts coal's memory)
                     shape = _convex(coal, pts[i], rad[i])
                     last = i
                 res.clear()

@@ -57,6 +57,7 @@ from wbc.params import RobotParams
 MAX_STEP = 0.25  # [m] spec limit between consecutive entries
 MAX_TURN = 0.2  # [rad] spec limit between consecutive entries
 COARSE_STEP = 0.3  # [m] arc step of the quick rejection pass before a curve is checked at full resolution
+GUIDED_ITERATIONS = 3000  # RRT-Connect iterations of a guided repair when a lattice fallback stands by
 
 
 class DriveError(LunarsweepError):
@@ -154,7 +155,7 @@ class RSSpace:
                     lo = mid
                 else:
                     hi = mid
-                if hi - lo < 1e-13:
+                if (hi - lo) * d < 1e-8:  # [m] of arc
                     break
             return [0.5 * (lo + hi)]
         if depth >= 2:
@@ -212,10 +213,16 @@ def _free_curve(rs: RSSpace, checker: FootprintChecker, p, q, step: float) -> np
 
 
 def _curve_free(rs: RSSpace, checker: FootprintChecker, p, q, step: float) -> bool:
-    return _free_curve(rs, checker, p, q, step) is not None
+    """The curve p -> q is free at samples ``step`` apart (no cusp refinement: a search's test; the
+    chain it builds is sampled and checked again in full)."""
+    if step < COARSE_STEP and not checker.free(rs.sample(p, q, COARSE_STEP, cusps=False)[0]).all():
+        return False
+    return bool(checker.free(rs.sample(p, q, step, cusps=False)[0]).all())
 
 
 def _chain(rs: RSSpace, waypoints: np.ndarray, step: float) -> np.ndarray:
+    """Poses along the Reeds-Shepp curves joining ``waypoints``, at most ``step`` of arc apart, the
+    cusps among them (:meth:`RSSpace.sample`)."""
     parts = [rs.sample(waypoints[i], waypoints[i + 1], step)[0] for i in range(len(waypoints) - 1)]
     return np.vstack([parts[0]] + [p[1:] for p in parts[1:]])
 
@@ -296,6 +303,19 @@ def plan_drive(
     if path is not None:
         return _finish(path, np.vstack([p0, p1]), "direct")
     if fallback is not None:
+        # the clearance-grid guide first (short paths through the aisles), with local repairs only;
+        # whatever it does not finish, the drive lattice's path (known free) does
+        ctx = _SearchContext(rs, checker, r, bounds, seed, GUIDED_ITERATIONS, resolution, time_limit)
+        try:
+            waypoints = _guided(ctx, p0, p1, step, whole_site=False)
+        except DriveError:
+            waypoints = None
+        if waypoints is not None:
+            waypoints = _shortcut(rs, waypoints, checker, step)
+            path = _chain(rs, waypoints, step)
+            path[0], path[-1] = p0, p1
+            if checker.free(path).all():
+                return _finish(path, waypoints, "search")
         path = shortcut_path(rs, np.asarray(fallback, dtype=float), checker)
         path[0], path[-1] = p0, p1
         bad = np.flatnonzero(~checker.free(path))
@@ -390,8 +410,12 @@ def _guide_waypoints(poly: np.ndarray, p0: np.ndarray, p1: np.ndarray, spacing: 
     return np.vstack([p0, mid, p1])
 
 
-def _guided(ctx: _SearchContext, p0: np.ndarray, p1: np.ndarray, step: float) -> np.ndarray | None:
-    """Waypoints along the clearance-grid guide path joined by free Reeds-Shepp curves, or None."""
+def _guided(ctx: _SearchContext, p0: np.ndarray, p1: np.ndarray, step: float, whole_site: bool = True
+            ) -> np.ndarray | None:
+    """Waypoints along the clearance-grid guide path joined by free Reeds-Shepp curves, or None.
+
+    A blocked piece is repaired by RRT-Connect in a box around it, then (``whole_site``) in the whole site.
+    """
     from planner.geodesic import geodesic_grid
 
     rs, checker = ctx.rs, ctx.checker
@@ -437,6 +461,8 @@ def _guided(ctx: _SearchContext, p0: np.ndarray, p1: np.ndarray, step: float) ->
         try:
             piece = ctx.rrt(a, b, box, leg=i + 1)
         except DriveError:
+            if not whole_site:
+                raise
             piece = ctx.rrt(a, b, ctx.bounds, leg=i + 1)
         out += list(piece[1:])
         i = j
@@ -567,6 +593,10 @@ def shortcut_path(rs: RSSpace, poses: np.ndarray, checker: FootprintChecker, ste
         pts = rs.sample(poses[i], poses[j], step, cusps=False)[0]
         return pts if checker.free(pts).all() else None
 
+    def final(i: int, j: int) -> np.ndarray | None:  # the accepted curve, its cusps among the samples
+        pts = rs.sample(poses[i], poses[j], step)[0]
+        return pts if checker.free(pts).all() else None
+
     out = [poses[:1]]
     i = 0
     while i < n - 1:
@@ -594,6 +624,8 @@ def shortcut_path(rs: RSSpace, poses: np.ndarray, checker: FootprintChecker, ste
                     else:
                         hi = mid
             best_j = lo
+        if best is not None and best_j > i + 1:
+            best = final(i, best_j)
         if best is None or best_j == i + 1:
             out.append(poses[i + 1:i + 2])
             i += 1

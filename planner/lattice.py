@@ -321,9 +321,23 @@ class DriveLattice:
 
     def leg(self, a: Junction, b: Junction) -> np.ndarray:
         """Poses (K, 3) of a drive from junction ``a``'s pose to junction ``b``'s: back along ``a``'s curve,
-        along the search tree, out along ``b``'s curve. Every piece was checked."""
+        along the search tree, out along ``b``'s curve. Every piece was checked.
+
+        The junction curves are sampled again with their cusps among the samples (so that no two
+        entries imply a turn tighter than the turning radius) where that sampling is free too.
+        """
         mid = tree_path(self, a.slot, b.slot)
-        return np.vstack([a.curve[::-1], mid[1:], b.curve[1:]])
+        return np.vstack([self._with_cusps(a)[::-1], mid[1:], self._with_cusps(b)[1:]])
+
+    def _with_cusps(self, j: Junction) -> np.ndarray:
+        if len(j.curve) <= 2:
+            return j.curve
+        from planner.drives import RSSpace
+
+        rs = RSSpace(self.rho, self.checker.bounds)
+        pts = rs.sample(j.curve[0], j.curve[-1], min(JUNCTION_STEP, MAX_TURN * self.rho))[0]
+        pts[0], pts[-1] = j.curve[0], j.curve[-1]
+        return pts if self.free(pts).all() else j.curve
 
 
 def tree_path(lattice: DriveLattice, a_slot: int, b_slot: int) -> np.ndarray:

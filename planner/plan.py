@@ -49,22 +49,25 @@ DENSE_MAX_PANELS = 40
 
 
 class _Timer:
-    """Wall time per named stage [s] (``with timer("reach"): ...``), summed over repeats."""
+    """Wall and CPU time per named stage [s] (``with timer("reach"): ...``), summed over repeats."""
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
+        self.cpu: dict[str, float] = {}
         self._name = ""
-        self._t = 0.0
+        self._t = self._c = 0.0
 
     def __call__(self, name: str) -> _Timer:
         self._name = name
         return self
 
     def __enter__(self) -> None:
-        self._t = time.perf_counter()
+        self._t, self._c = time.perf_counter(), time.process_time()
 
     def __exit__(self, *exc) -> None:
-        self.seconds[self._name] = self.seconds.get(self._name, 0.0) + time.perf_counter() - self._t
+        n = self._name
+        self.seconds[n] = self.seconds.get(n, 0.0) + time.perf_counter() - self._t
+        self.cpu[n] = self.cpu.get(n, 0.0) + time.process_time() - self._c
 
 
 def plan_scenario(scenario: Scenario, seed: int = 0,
@@ -161,8 +164,9 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     positions = np.array([scenario.panels[lanes[i].panel].center[:2] for i in row_lane]).reshape(-1, 2)
     tc = time.perf_counter()
     tile = TILE_SMALL if mat.shape[0] <= TILE_SMALL_ROWS else TILE_LARGE
-    cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=False, positions=positions,
-                      tile=tile, preference=preference)
+    with timer("cover"):
+        cover = set_cover(mat, exact=n_panels <= EXACT_PANELS, with_bound=False, positions=positions,
+                          tile=tile, preference=preference)
     cover_seconds = time.perf_counter() - tc
     bound_seconds = 0.0
     if with_bound and not cover.optimal:
@@ -175,7 +179,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         say(f"set cover: {len(cover.chosen)} stances ({bound}, {'optimal' if cover.optimal else 'tiled MILP'})")
     pieces = assign_pieces(table, lanes, cover.chosen, lanes_whole, banned)
     used = sorted({p.cand for p in pieces})
-    order = order_stances(tuple(start), fposes[used], robot.turning_radius, mission.return_to_start, seed)
+    with timer("order"):
+        order = order_stances(tuple(start), fposes[used], robot.turning_radius, mission.return_to_start, seed)
     seq = [used[i] for i in order]
     legs = [(-1, seq[0])] + list(zip(seq[:-1], seq[1:], strict=True))
     if mission.return_to_start:
@@ -208,7 +213,7 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         say(f"stances: {len(seq)} chosen, set-cover lower bound {lower_bound:g} "
             f"(gap {len(seq) - lower_bound:g})")
     plan_info = {"lower_bound": lower_bound, "candidates": len(fposes), "cover_seconds": cover_seconds,
-                 "bound_seconds": bound_seconds, "cover_matrix": mat, "seconds": dict(timer.seconds),
+                 "bound_seconds": bound_seconds, "cover_matrix": mat, "seconds": dict(timer.seconds), "cpu_seconds": dict(timer.cpu),
                  "clearance_seconds": site_model.stats["seconds"], "drivable": len(junction),
                  "useful": len(useful), "lattice_states": lattice.reached,
                  "reach_whole_pairs": table.reach_whole, "clear_whole_pairs": len(table.whole_cand)}

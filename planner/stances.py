@@ -32,16 +32,17 @@ from planner.field import Panel, Scenario
 RADIAL_STEPS = (0.0, 0.6, 1.4, 2.4, 3.5, 4.7, 6.0, 7.4)
 #: largest lateral spacing of candidates along a face [m]
 LATERAL_STEP = 3.0
-#: base heading offsets from "facing the face" [rad]
-YAW_OFFSETS = (0.0, math.radians(30.0), -math.radians(30.0))
+#: base heading offsets from "facing the face" [rad]: facing it, and along it (the rover in the aisle in
+#: front of a row, the boom yawed sideways: in an aisle too narrow to turn in, the only way to stand)
+YAW_OFFSETS = (0.0, math.radians(90.0), -math.radians(90.0))
 #: second-round (dense) candidates, for faces the first round leaves partly unreached: ground directions
 #: turned from the face's azimuth [rad], base heading offsets [rad], radial steps [m], lateral step [m]
 DENSE_DIRECTIONS = tuple(math.radians(d) for d in (0.0, 25.0, -25.0, 50.0, -50.0, 75.0, -75.0))
-DENSE_YAW_OFFSETS = tuple(math.radians(d) for d in (0.0, 45.0, -45.0, 90.0, -90.0))
+DENSE_YAW_OFFSETS = tuple(math.radians(d) for d in (0.0, 30.0, -30.0, 45.0, -45.0, 90.0, -90.0))
 DENSE_RADIAL_STEPS = tuple(0.4 * k for k in range(21))
 DENSE_LATERAL_STEP = 1.5
-#: clearance between the rover's bounding circle and the face footprint [m]
-CLEARANCE = 0.05
+#: distance [m] beyond ``mission.clearance`` between the nearest candidates and the face footprint
+CLEARANCE = 0.01
 #: faces with a tilt below this are treated as horizontal [rad]
 FLAT_TILT = math.radians(1.0)
 #: exact MILP on a connected component with at most this many candidate columns
@@ -69,8 +70,11 @@ def _directions(panel: Panel, dense: bool = False) -> list[float]:
 
 
 def panel_candidates(panel: Panel, footprint: tuple[float, float], mount_x: float,
-                     reach: float, dense: bool = False) -> np.ndarray:
+                     reach: float, dense: bool = False, clearance: float = 0.0) -> np.ndarray:
     """Candidate base poses (K, 3) in front of one face [m, m, rad].
+
+    ``clearance``: ``mission.clearance`` [m], kept between the nearest candidates' footprint and the
+    face's (plus :data:`CLEARANCE`).
 
     ``dense``: the second round for faces the first leaves partly unreached:
     oblique approach directions (a face seen past a neighbour, a keep-out or the
@@ -96,7 +100,7 @@ def panel_candidates(panel: Panel, footprint: tuple[float, float], mount_x: floa
         for dyaw in yaw_offsets:
             # extent of the turned footprint along g, so that the nearest stance just clears the face
             depth = 0.5 * (footprint[0] * abs(math.cos(dyaw)) + footprint[1] * abs(math.sin(dyaw)))
-            r0 = front + depth + CLEARANCE
+            r0 = front + depth + clearance + CLEARANCE
             for step in radial_steps:
                 r = r0 + step
                 if r - front - abs(mount_x) > reach:
@@ -125,7 +129,7 @@ def generate_candidates(scenario: Scenario, panels: list[int] | None = None,
     chunks, owners = [], []
     for k in range(len(scenario.panels)) if panels is None else panels:
         panel = scenario.panels[k]
-        p = panel_candidates(panel, robot.footprint, robot.mount[0], reach, dense)
+        p = panel_candidates(panel, robot.footprint, robot.mount[0], reach, dense, scenario.mission.clearance)
         chunks.append(p)
         owners.append(np.full(len(p), k, dtype=np.int64))
     poses = np.vstack(chunks) if chunks else np.zeros((0, 3))

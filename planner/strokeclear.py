@@ -49,7 +49,7 @@ from wbc.kinematics import forward, inverse, pivot_position
 ENVELOPE_ANGLE = 0.05
 #: :func:`above_envelope`: points sampled along each edge (the pitch and extension between them are
 #: bounded from the midpoints)
-EDGE_SAMPLES = 5
+EDGE_SAMPLES = 4
 
 
 def access_radius(scenario: Scenario) -> float:
@@ -327,7 +327,7 @@ def strokes_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: 
     _, cm = aim(poses, mid, panel, r)
     own = np.full(n, panel_index)
     pyr = np.stack([piv, t0, t1, s1, s0], axis=1)
-    ok, cul = site.clear_fans(pyr, r.boom_radius, own=own, pairs=boom_pairs)
+    ok, cul = site.clear(pyr, r.boom_radius, own=own, pairs=boom_pairs)
     ok &= ~(c0 | c1 | cm) & (_segment_distance(piv, standoff(t0, panel), standoff(t1, panel))
                              >= r.extension_limits[0] + ENVELOPE_ANGLE)
     for t in (t0, t1):
@@ -394,7 +394,7 @@ def access_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: n
     piv = pivot_position(poses, r)
     s, _ = aim(poses, points, panel, r)
     own = np.full(len(poses), panel_index)
-    ok, cul = site.clear_fans(np.stack([piv, s], axis=1), access_radius(scenario), own=own, pairs=pairs)
+    ok, cul = site.clear(np.stack([piv, s], axis=1), access_radius(scenario), own=own, pairs=pairs)
     rest = np.flatnonzero(~ok)
     if len(rest):
         rest = rest[swing_clear(site, scenario, poses[rest])[0]]
@@ -406,7 +406,7 @@ def access_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: n
                                    (ray, access_radius(scenario), True)):
             idx = np.flatnonzero(ok_a)
             if len(idx):
-                check = site.clear_fans if fan else site.clear
+                check = site.clear
                 ok_a[idx] = check(shape[idx], radius, own=own[rest][idx])[0]
         ok[rest] = ok_a
     return ok, np.where(ok, NONE, cul)
@@ -438,7 +438,7 @@ def cells_clear(site: SiteModel, scenario: Scenario, panel_index: int, pose: np.
     piv = pivot_position(poses, r)
     s, _ = aim(poses, points, panel, r)
     pyr = np.stack([piv[:-1], points[:-1], points[1:], s[1:], s[:-1]], axis=1)
-    c_ok, c_cul = site.clear_fans(pyr, r.boom_radius, own=np.full(n, panel_index))
+    c_ok, c_cul = site.clear(pyr, r.boom_radius, own=np.full(n, panel_index))
     p_ok, p_cul = access_clear(site, scenario, panel_index, poses, points)
     return c_ok, c_cul, p_ok, p_cul
 
