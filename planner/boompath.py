@@ -50,6 +50,10 @@ COARSE_GAP = 0.3
 RAY_DEVIATION = 0.01
 #: an end of a move leaves or reaches a face when its pad is at most this far in front of it [m]
 OWN_RANGE = 0.15
+#: the faces a move leaves and reaches are its own only while the pad is this close to one of its ends
+#: [m] (leaving and reaching them; in between they are solids like any other, the pad is not dragged
+#: across them)
+OWN_NEAR = 0.4
 #: an access from above comes down onto its standoff from this much higher pitch [rad], staying this
 #: far inside the upper pitch limit [rad]
 ABOVE_ANGLE = 0.6
@@ -60,6 +64,8 @@ HULL_SAMPLES = 7
 HULL_EPS = 0.05
 #: yaw detours tried [rad] (turn aside by this, change pitch and extension, turn back)
 DETOURS = (0.5, -0.5, 1.0, -1.0, 1.5, -1.5)
+#: most samples of one joint move
+MAX_MOVE_SAMPLES = 20_000
 #: RRT-Connect: iteration cap, range [rad or m], motion validation step [rad or m]
 RRT_ITERATIONS = 4000
 RRT_RANGE = 0.5
@@ -70,6 +76,10 @@ RRT_SEED = 12345
 
 class BoomPathError(LunarsweepError):
     """No clear boom move was found between two configurations."""
+
+
+class UnresolvedMove(BoomPathError):
+    """A joint move along which the sagging boom cannot be sampled finely enough (it jumps)."""
 
 
 def site_model(site) -> SiteModel:
@@ -92,13 +102,16 @@ class MoveChecker:
         own: panel indices the move leaves or reaches (their faces may be touched by the pad).
     """
 
-    def __init__(self, site: SiteModel, base_pose: Sequence[float], own: Sequence[int] = ()) -> None:
+    def __init__(self, site: SiteModel, base_pose: Sequence[float], own: Sequence[int] = (),
+                 ends: Sequence[np.ndarray] = ()) -> None:
         self.site = site
         sc = site.scenario
         self.robot = sc.robot
         self.gravity = float(sc.site.gravity)
         self.base = np.asarray(base_pose, dtype=float).reshape(3)
         self.own = np.array(sorted(set(int(o) for o in own)), dtype=np.int64)
+        #: pad centres (E, 3) at the move's ends: the own faces are exempt only near them
+        self.end_tips = self.tips(np.asarray(ends, dtype=float).reshape(-1, 3)) if len(ends) else None
         self.lo = np.asarray(self.robot.joint_lower, dtype=float)
         self.hi = np.asarray(self.robot.joint_upper, dtype=float)
         self.calls = 0
@@ -107,21 +120,34 @@ class MoveChecker:
         """Actual joints (N, 3) of servo joints (N, 3), in the air."""
         return air_actual(np.atleast_2d(q_servo), self.robot, self.gravity)
 
+    def tips(self, q_servo: np.ndarray) -> np.ndarray:
+        """Pad centres (N, 3) [m] of servo configurations (N, 3)."""
+        q = self.actual(q_servo)
+        return boom_points(np.broadcast_to(self.base, (len(q), 3)), q, self.robot)[1]
+
     def configs_clear(self, q_servo: np.ndarray, grow: float = 0.5 * SAMPLE_GAP,
-                      own: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                      own: np.ndarray | None = None, ends: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
         """(N,) bool and culprit codes: servo configurations (N, 3) whose boom and pad keep clear.
 
         ``grow`` [m] is added to the boom radius and given to the pad as a radius; ``own`` (N, m)
-        panel indices per configuration (``-1`` padded; default: the checker's own panels).
+        panel indices per configuration (``-1`` padded; default: the checker's own panels), exempt only
+        where the pad is within :data:`OWN_NEAR` of one of the move's ends (``ends``: (N, E, 3) pad
+        centres; default: the checker's own; none given: everywhere).
         """
         q = self.actual(q_servo)
         n = len(q)
         self.calls += n
         if own is None:
             own = np.broadcast_to(self.own if len(self.own) else np.array([-1]), (n, max(1, len(self.own))))
-        own = np.asarray(own, dtype=np.int64).reshape(n, -1)
+        own = np.array(own, dtype=np.int64).reshape(n, -1)
         base = np.broadcast_to(self.base, (n, 3))
         piv, tip = boom_points(base, q, self.robot)
+        if ends is None and self.end_tips is not None:
+            ends = np.broadcast_to(self.end_tips, (n,) + self.end_tips.shape)
+        if ends is not None:
+            far = np.linalg.norm(tip[:, None, :] - ends, axis=2).min(axis=1) > OWN_NEAR
+            own[far] = -1
         pad = air_pad(base, q, self.robot)
         r = self.robot.boom_radius + grow
         ok_b, cul_b = self.site.clear(np.stack([piv, tip], axis=1), r, own=own)
@@ -179,9 +205,11 @@ class MoveChecker:
             pts = np.concatenate([boom_points(base, qa_, self.robot)[1][:, None, :],
                                   air_pad(base, qa_, self.robot)], axis=1)
             step = np.linalg.norm(np.diff(pts, axis=0), axis=2).max() if n > 0 else 0.0
-            if step <= gap or n > 100_000:
+            if step <= gap:
                 return q
-            n = math.ceil(n * step / gap * 1.1)
+            if n >= MAX_MOVE_SAMPLES:  # the sag jumps (a boom too soft for its weight): not a move to make
+                raise UnresolvedMove(f"the boom's sag cannot be followed along {qa.tolist()} -> {qb.tolist()}")
+            n = min(MAX_MOVE_SAMPLES, math.ceil(n * step / gap * 1.1))
 
     def path_clear(self, q_from: np.ndarray, waypoints: Sequence[np.ndarray]) -> bool:
         """The moves ``q_from -> waypoints[0] -> ...`` are clear (``q_from`` itself not checked) and
@@ -195,6 +223,12 @@ class MoveChecker:
             q = w
         if not legs:
             return True
+        try:
+            return self._legs_clear(legs)
+        except UnresolvedMove:
+            return False
+
+    def _legs_clear(self, legs) -> bool:
         coarse = [self.samples(a, b, COARSE_GAP) for a, b in legs]
         if not self.configs_clear(np.vstack([c[1:] for c in coarse]), grow=0.0)[0].all():
             return False
@@ -246,23 +280,29 @@ def moves_waypoints(site, base_pose: Sequence[float], legs: Sequence[tuple[np.nd
     owns = [own_panels(model, base_pose, [qa, qb]) for qa, qb in legs]
     width = max([1] + [len(o) for o in owns])
     own_arr = np.array([o + [-1] * (width - len(o)) for o in owns], dtype=np.int64).reshape(len(legs), width)
+    ends = chk.tips(np.array([q for leg in legs for q in leg], dtype=float).reshape(-1, 3)).reshape(-1, 2, 3)
     lo, hi = chk.lo - 1e-9, chk.hi + 1e-9
     inside = np.array([bool(np.all(np.asarray(qb) >= lo) and np.all(np.asarray(qb) <= hi)) for _, qb in legs])
-    short = _hull_clear(chk, legs, own_arr) & inside
-    rows, own_rows, ranges = [], [], []
+    short = _hull_clear(chk, legs, own_arr, ends) & inside
+    rows, own_rows, end_rows, ranges = [], [], [], []
     n = 0
     for m, (qa, qb) in enumerate(legs):
         if short[m] or not inside[m]:
             ranges.append((n, n))
             continue
-        q = chk.samples(qa, qb)[1:]
+        try:
+            q = chk.samples(qa, qb)[1:]
+        except UnresolvedMove:
+            q = np.zeros((0, 3))
+            inside[m] = False  # searched for below
         rows.append(q)
         own_rows.append(np.broadcast_to(own_arr[m], (len(q), width)))
+        end_rows.append(np.broadcast_to(ends[m], (len(q), 2, 3)))
         ranges.append((n, n + len(q)))
         n += len(q)
     ok = np.zeros(0, dtype=bool)
     if n:
-        ok, _ = chk.configs_clear(np.vstack(rows), own=np.vstack(own_rows))
+        ok, _ = chk.configs_clear(np.vstack(rows), own=np.vstack(own_rows), ends=np.concatenate(end_rows))
     out = []
     for m, ((qa, qb), o, (i0, i1)) in enumerate(zip(legs, owns, ranges, strict=True)):
         if inside[m] and (short[m] or bool(ok[i0:i1].all())):
@@ -272,14 +312,16 @@ def moves_waypoints(site, base_pose: Sequence[float], legs: Sequence[tuple[np.nd
     return out
 
 
-def _hull_clear(chk: MoveChecker, legs, own: np.ndarray) -> np.ndarray:
+def _hull_clear(chk: MoveChecker, legs, own: np.ndarray, ends: np.ndarray | None = None) -> np.ndarray:
     """(L,) bool: moves proven clear at once by the hulls of a few of their configurations.
 
     Each move is sampled at :data:`HULL_SAMPLES` configurations; every point of the boom and pad moves
     between two of them by at most twice ``eps``, so the move stays within ``eps`` of the hull of the
     samples' booms (the pivot and their tips) and of the hull of their pad corners. Where ``eps`` is
     small (:data:`HULL_EPS`), those two hulls, grown by it, decide the move; where a sample lies behind
-    an own face's plane, or ``eps`` is larger, the move is checked sample by sample.
+    an own face's plane, or ``eps`` is larger, the move is checked sample by sample. ``ends`` (L, E, 3):
+    the pad centres at the ends of the move each piece belongs to; a piece that strays farther than
+    :data:`OWN_NEAR` from them has no own faces.
     """
     n_legs = len(legs)
     out = np.zeros(n_legs, dtype=bool)
@@ -298,6 +340,12 @@ def _hull_clear(chk: MoveChecker, legs, own: np.ndarray) -> np.ndarray:
                       np.linalg.norm(np.diff(pad, axis=1), axis=3).max(axis=(1, 2)))
     eps = 0.5 * step + 1e-6
     cand = eps <= HULL_EPS
+    own = np.array(own, dtype=np.int64)
+    if ends is None and chk.end_tips is not None:
+        ends = np.broadcast_to(chk.end_tips, (n_legs,) + chk.end_tips.shape)
+    if ends is not None:
+        reach = np.linalg.norm(tip[:, :, None, :] - np.asarray(ends)[:, None, :, :], axis=3).min(axis=2)
+        own[reach.max(axis=1) > OWN_NEAR] = -1
     for k in np.unique(own[own >= 0]).tolist():
         p = chk.site.scenario.panels[k]
         rows = np.any(own == k, axis=1)
@@ -444,7 +492,7 @@ def boom_waypoints(base_pose: Sequence[float], q_from: Sequence[float], q_to: Se
     qa, qb = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
     if own is None:
         own = own_panels(model, base_pose, [qa, qb])
-    chk = MoveChecker(model, base_pose, own)
+    chk = MoveChecker(model, base_pose, own, ends=[qa, qb])
     if chk.path_clear(qa, [qb]):
         return [qb]
     from planner.timing import path_time
@@ -456,8 +504,11 @@ def boom_waypoints(base_pose: Sequence[float], q_from: Sequence[float], q_to: Se
     wp = _rrt(chk, qa, qb)
     if wp is not None:
         return wp
-    ok, cul = chk.configs_clear(chk.samples(qa, qb)[1:])
-    what = model.culprit_name(int(cul[np.argmin(ok)])) if not ok.all() else "a joint limit"
+    try:
+        ok, cul = chk.configs_clear(chk.samples(qa, qb)[1:])
+        what = model.culprit_name(int(cul[np.argmin(ok)])) if not ok.all() else "a joint limit"
+    except UnresolvedMove:
+        what = "a sag the boom model cannot follow"
     raise BoomPathError(f"no clear boom move from {np.round(qa, 4).tolist()} to {np.round(qb, 4).tolist()} at "
                         f"base pose {np.round(np.asarray(base_pose, float), 3).tolist()}: the direct move "
                         f"meets {what}, and no detour or searched path is clear")

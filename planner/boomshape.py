@@ -28,6 +28,10 @@ from wbc.params import RobotParams
 
 #: Newton iterations of :func:`air_actual` (quadratic convergence: 8 are far more than enough)
 NEWTON_ITERATIONS = 8
+#: :func:`air_holds` asks the pitch spring for this fraction of its stiffness against the gravity slope
+HOLD_SPARE = 0.75
+#: the sag is bounded by this [rad] (:data:`wbc.deflection.MAX_DEFLECTION`: beyond, the boom has collapsed)
+MAX_SAG = 0.785
 
 
 def _moment(robot: RobotParams, ext):
@@ -54,9 +58,30 @@ def air_actual(q_servo: np.ndarray, robot: RobotParams, gravity: float) -> np.nd
         th = th_s + d
         f = k * d + ga * np.cos(th)
         df = k - ga * np.sin(th)
-        d = d - f / df
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = np.clip(d - f / df, -MAX_SAG, MAX_SAG)  # a boom too soft for its weight folds: bounded
     q[..., 1] = th_s + d
     return q
+
+
+def air_holds(q_actual: np.ndarray, robot: RobotParams, gravity: float, reserve: float = 0.0,
+              slack: float = 0.01) -> np.ndarray:
+    r"""(...,) bool: the servos can hold the boom still in the air at actual joints ``q_actual`` (..., 3).
+
+    The equilibrium is stable (the pitch spring is stiffer than the gravity torque's slope,
+    :math:`k_\theta > g A(e) \sin\theta` with a quarter to spare) and its servo pitch
+    (:func:`air_servo`) is inside the pitch limits, ``reserve`` [rad] inside them; a servo clipped at
+    a limit (as the runner clips its aim) by so little that the pad stays within ``slack`` [m] of
+    where it is meant to be counts as inside. A boom too long or too soft for its weight at that pitch
+    (Earth gravity and a 10 m boom) fails.
+    """
+    q = np.asarray(q_actual, dtype=float)
+    ga = gravity * _moment(robot, q[..., 2])
+    stable = robot.pitch_stiffness * HOLD_SPARE > ga * np.maximum(np.sin(q[..., 1]), 0.0)
+    servo = q[..., 1] + ga * np.cos(q[..., 1]) / robot.pitch_stiffness
+    lo, hi = robot.pitch_limits
+    give = slack / np.maximum(q[..., 2], 1e-6)
+    return stable & (servo >= lo + reserve - give) & (servo <= hi - reserve + give)
 
 
 def boom_axes(base_yaw, q: np.ndarray):
@@ -102,4 +127,4 @@ def seated_pad(points: np.ndarray, u: np.ndarray, v: np.ndarray, pad_width: floa
     return p[..., None, :] + h * (signs[:, 0, None] * u + signs[:, 1, None] * v)
 
 
-__all__ = ["air_actual", "air_pad", "air_servo", "boom_axes", "boom_points", "seated_pad"]
+__all__ = ["air_actual", "air_holds", "air_pad", "air_servo", "boom_axes", "boom_points", "seated_pad"]

@@ -43,6 +43,8 @@ from planner.solids import Solid, site_solids
 
 #: culprit code of the ground plane ``z = 0`` (solid indices are >= 0)
 GROUND = -2
+#: up to this many solids, :meth:`SiteModel.near` compares boxes directly (no tree query)
+FEW_SOLIDS = 48
 #: culprit code of a shape that keeps clear
 NONE = -1
 #: largest number of points of a query shape (coal scans the points of hulls this small)
@@ -198,6 +200,10 @@ class SiteModel:
         hi = np.atleast_2d(np.asarray(hi, dtype=float))
         if self._tree is None or len(lo) == 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        if len(self.solids) <= FEW_SOLIDS:  # a direct comparison is cheaper than building query boxes
+            hit = np.all((lo[:, None, :] <= self.upper[None]) & (hi[:, None, :] >= self.lower[None]), axis=2)
+            qi, sj = np.nonzero(hit)
+            return qi.astype(np.int64), sj.astype(np.int64)
         qi, sj = self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]), predicate="intersects")
         keep = (lo[qi, 2] <= self.upper[sj, 2]) & (hi[qi, 2] >= self.lower[sj, 2])
         return qi[keep].astype(np.int64), sj[keep].astype(np.int64)

@@ -143,6 +143,12 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
                 junction[c] = j
     banned = {int(c) for c in useful.tolist() if int(c) not in junction}
     drive_failures = {c: UNDRIVABLE for c in banned}
+    if len(useful) and not junction:
+        raise NoPlanError(
+            f"scenario {scenario.name!r}: the start pose {tuple(round(v, 3) for v in site.start)} cannot reach "
+            f"any stance: none of the {len(useful)} stances that reach a face can be driven to (walled off by "
+            "keep-outs, panels or the site bounds: the rover footprint, keeping "
+            f"{mission.clearance:g} m from panels and tall keep-outs, cannot pass)")
     if loud:
         say(f"drives: {len(junction)} of {len(useful)} useful candidates can be driven to")
     # tie-breaker between minimum covers: the smallest stability margin over what a candidate reaches

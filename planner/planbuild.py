@@ -63,8 +63,7 @@ def _clear_from_numbers(scenario: Scenario, exact: SiteModel, pose: np.ndarray, 
             # not clear as one pyramid (e.g. a standoff clipped to the shortest extension): cell by cell
             n = max(1, math.ceil(float(np.linalg.norm(t1[m] - t0[m])) / SAMPLE_STEP - 1e-9))
             pts = t0[m] + np.linspace(0.0, 1.0, n + 1)[:, None] * (t1[m] - t0[m])
-            c_ok, _, p_ok, _ = cells_clear(exact, scenario, k, pose, pts)
-            ok[m] = bool(c_ok.all() and p_ok.all())
+            ok[m] = bool(cells_clear(exact, scenario, k, pose[None], pts, np.ones((1, len(pts) - 1), bool)).all())
         if not swing:
             both = swing_paths_clear(exact, scenario, pose, k, np.vstack([t0, t1]))
             ok &= both[: len(idx)] & both[len(idx):]

@@ -211,11 +211,12 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
             ok = np.concatenate(ok_rows, axis=0)
             cell = ok[:, :-1] & ok[:, 1:] & pad_ok[lane][None, :]
             rows = np.flatnonzero(cell.any(axis=1))
+            if len(rows):
+                cell[rows] = cells_clear(site, scenario, k, poses[cands[rows]], pts[j], cell[rows])
             for r in rows.tolist():
-                c_ok, _, p_ok, _ = cells_clear(site, scenario, k, poses[cands[r]], pts[j])
-                if not swing_ok[cands[r]]:
-                    p_ok &= swing_paths_clear(site, scenario, poses[cands[r]], k, pts[j])
-                cell[r] &= c_ok & p_ok[:-1] & p_ok[1:]
+                if not swing_ok[cands[r]] and cell[r].any():
+                    p_ok = swing_paths_clear(site, scenario, poses[cands[r]], k, pts[j])
+                    cell[r] &= p_ok[:-1] & p_ok[1:]
             rows = np.flatnonzero(cell.any(axis=1))
             partial[lane] = (cands[rows], cell[rows])
     cat = np.concatenate

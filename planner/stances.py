@@ -38,7 +38,7 @@ YAW_OFFSETS = (0.0, math.radians(90.0), -math.radians(90.0))
 #: second-round (dense) candidates, for faces the first round leaves partly unreached: ground directions
 #: turned from the face's azimuth [rad], base heading offsets [rad], radial steps [m], lateral step [m]
 DENSE_DIRECTIONS = tuple(math.radians(d) for d in (0.0, 25.0, -25.0, 50.0, -50.0, 75.0, -75.0))
-DENSE_YAW_OFFSETS = tuple(math.radians(d) for d in (0.0, 30.0, -30.0, 45.0, -45.0, 90.0, -90.0))
+DENSE_YAW_OFFSETS = tuple(math.radians(d) for d in (0.0, 30.0, -30.0, 90.0, -90.0))
 DENSE_RADIAL_STEPS = tuple(0.4 * k for k in range(21))
 DENSE_LATERAL_STEP = 1.5
 #: distance [m] beyond ``mission.clearance`` between the nearest candidates and the face footprint

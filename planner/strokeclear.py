@@ -39,6 +39,7 @@ import numpy as np
 
 from planner import timing
 from planner.boompath import ABOVE_ANGLE, ABOVE_RESERVE, RAY_DEVIATION, SAMPLE_GAP
+from planner.boomshape import air_holds
 from planner.clearance import NONE, SiteModel
 from planner.coverage import Lane, face_point
 from planner.field import Panel, Scenario
@@ -107,7 +108,7 @@ def swing_paths_clear(site: SiteModel, scenario: Scenario, pose: np.ndarray, pan
     For the candidates whose ball of :func:`swing_clear` is not clear (a solid near the pivot, as the
     benchtop board); the panel ``panel_index`` is the move's own.
     """
-    from planner.boompath import MoveChecker
+    from planner.boompath import MoveChecker, UnresolvedMove
     from planner.boomshape import air_servo
 
     r = scenario.robot
@@ -117,17 +118,23 @@ def swing_paths_clear(site: SiteModel, scenario: Scenario, pose: np.ndarray, pan
     q = inverse(np.asarray(pose, dtype=float), s, r)
     q[:, 2] = e_min
     stub = np.clip(air_servo(q, r, float(scenario.site.gravity)), r.joint_lower, r.joint_upper)
-    chk = MoveChecker(site, pose, [panel_index])
     stow = timing.stow_q(r)
-    rows, ranges, n = [], [], 0
+    chk = MoveChecker(site, pose, [panel_index])
+    rows, ends, ranges, n = [], [], [], 0
     inside = np.all((stub >= np.asarray(r.joint_lower) - 1e-9) & (stub <= np.asarray(r.joint_upper) + 1e-9), axis=1)
-    for q_stub in stub:
-        smp = chk.samples(stow, q_stub)[1:]
+    tips = chk.tips(np.vstack([stow[None], stub]))
+    resolved = np.ones(len(stub), dtype=bool)
+    for i, q_stub in enumerate(stub):
+        try:
+            smp = chk.samples(stow, q_stub)[1:]
+        except UnresolvedMove:
+            smp, resolved[i] = np.zeros((0, 3)), False
         rows.append(smp)
+        ends.append(np.broadcast_to(tips[[0, i + 1]], (len(smp), 2, 3)))
         ranges.append((n, n + len(smp)))
         n += len(smp)
-    ok_all, _ = chk.configs_clear(np.vstack(rows))
-    return np.array([bool(ok_all[a:b].all()) for a, b in ranges]) & inside
+    ok_all, _ = chk.configs_clear(np.vstack(rows), ends=np.concatenate(ends))
+    return np.array([bool(ok_all[a:b].all()) for a, b in ranges]) & inside & resolved
 
 
 def lane_pad_cells(site: SiteModel, scenario: Scenario, lanes: list[Lane], params: list[np.ndarray]
@@ -211,6 +218,10 @@ def envelope_clear(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
     lo = np.asarray(r.joint_lower) + [ENVELOPE_ANGLE, ENVELOPE_ANGLE, span]
     hi = np.asarray(r.joint_upper) - [ENVELOPE_ANGLE, ENVELOPE_ANGLE, 0.0]
     decided = np.all((q >= lo) & (q <= hi), axis=(1, 2))
+    # the boom holds still at every standoff of the face, a margin beyond the corners' pitch
+    q_hi = q.copy()
+    q_hi[..., 1] += ENVELOPE_ANGLE
+    decided &= np.all(air_holds(q_hi, r, float(scenario.site.gravity), reserve=ENVELOPE_ANGLE), axis=1)
     idx = np.flatnonzero(decided)
     ok = np.zeros(n, dtype=bool)
     empty = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
@@ -272,6 +283,11 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
         t_lo = th - m_th[:, None]
         t_top = np.maximum(np.minimum(th + ABOVE_ANGLE, top_limit), th) + m_th[:, None]
         e = q[..., 2]
+        for f in np.linspace(0.0, 1.0, 5):  # the boom holds still at every pitch it passes (margins added)
+            qq = q.copy()
+            qq[..., 1] = t_lo + f * (t_top - t_lo)
+            qq[..., 2] = e + m_e[:, None]
+            decided &= np.all(air_holds(qq, r, float(scenario.site.gravity), reserve=1e-3), axis=1)
         # circumscribe: half the yaw step between samples and half the pitch step of each column
         half_psi = 0.5 * np.abs(np.diff(psi, axis=1)).max(axis=1, initial=0.0)  # (C,)
 
@@ -391,13 +407,25 @@ def access_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: n
     """
     panel = scenario.panels[panel_index]
     r = scenario.robot
+    g = float(scenario.site.gravity)
     piv = pivot_position(poses, r)
     s, _ = aim(poses, points, panel, r)
     own = np.full(len(poses), panel_index)
+    q = inverse(poses, s, r)
     ok, cul = site.clear(np.stack([piv, s], axis=1), access_radius(scenario), own=own, pairs=pairs)
+    ok &= air_holds(q, r, g)  # the boom holds still along the ray (the hold only gets easier when shorter)
     rest = np.flatnonzero(~ok)
     if len(rest):
         rest = rest[swing_clear(site, scenario, poses[rest])[0]]
+    if len(rest):
+        # from above: the boom holds at every pitch it passes at the standoff's extension
+        top = np.minimum(q[rest, 1] + ABOVE_ANGLE, r.pitch_limits[1] - ABOVE_RESERVE)
+        holds = np.ones(len(rest), dtype=bool)
+        for f in np.linspace(0.0, 1.0, 5):
+            qq = q[rest].copy()
+            qq[:, 1] = q[rest, 1] + f * (np.maximum(top, q[rest, 1]) - q[rest, 1])
+            holds &= air_holds(qq, r, g)
+        rest = rest[holds]
     if len(rest):
         sector, arc, ray = above_shapes(poses[rest], s[rest], r)
         boom_r = r.boom_radius + RAY_DEVIATION + 0.5 * SAMPLE_GAP
@@ -419,28 +447,44 @@ def points_accessible(site: SiteModel, scenario: Scenario, panel_index: int, pos
     return access_clear(site, scenario, panel_index, poses, points)
 
 
-def cells_clear(site: SiteModel, scenario: Scenario, panel_index: int, pose: np.ndarray,
-                points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Clearance of one candidate along one lane, cell by cell (for lanes that are not clear whole).
+def cells_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray, points: np.ndarray,
+                cells: np.ndarray) -> np.ndarray:
+    """Clearance of candidates along one lane, cell by cell (for lanes that are not clear whole).
 
     Args:
-        pose: (3,) the candidate's base pose [m, m, rad].
+        poses: (R, 3) the candidates' base poses [m, m, rad].
         points: (S, 3) the lane's sample points [m].
+        cells: (R, S-1) the cells to check (reached by the candidate); the others stay False.
 
     Returns:
-        ``(cell_ok (S-1,), cell_culprit, point_ok (S,), point_culprit)``: the boom pyramid of each
-        cell (pivot, the cell's ends, their aimed standoffs), and the access of each sample point.
+        (R, S-1) bool: the cell's boom pyramid (pivot, the cell's ends, their aimed standoffs) is clear
+        and both its ends are accessible (:func:`access_clear`).
     """
     panel = scenario.panels[panel_index]
     r = scenario.robot
-    n = len(points) - 1
-    poses = np.broadcast_to(np.asarray(pose, dtype=float), points.shape)
-    piv = pivot_position(poses, r)
-    s, _ = aim(poses, points, panel, r)
-    pyr = np.stack([piv[:-1], points[:-1], points[1:], s[1:], s[:-1]], axis=1)
-    c_ok, c_cul = site.clear(pyr, r.boom_radius, own=np.full(n, panel_index))
-    p_ok, p_cul = access_clear(site, scenario, panel_index, poses, points)
-    return c_ok, c_cul, p_ok, p_cul
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    cells = np.asarray(cells, dtype=bool).reshape(len(poses), len(points) - 1)
+    out = np.zeros_like(cells)
+    ri, ci = np.nonzero(cells)
+    if not len(ri):
+        return out
+    # access at every sample point next to a cell to check, once per (candidate, point)
+    need = np.zeros((len(poses), len(points)), dtype=bool)
+    need[ri, ci] = need[ri, ci + 1] = True
+    pr, pp = np.nonzero(need)
+    p_ok = np.zeros_like(need)
+    p_ok[pr, pp] = access_clear(site, scenario, panel_index, poses[pr], points[pp])[0]
+    keep = p_ok[ri, ci] & p_ok[ri, ci + 1]
+    ri, ci = ri[keep], ci[keep]
+    if not len(ri):
+        return out
+    piv = pivot_position(poses[ri], r)
+    s0, _ = aim(poses[ri], points[ci], panel, r)
+    s1, _ = aim(poses[ri], points[ci + 1], panel, r)
+    pyr = np.stack([piv, points[ci], points[ci + 1], s1, s0], axis=1)
+    ok, _ = site.clear(pyr, r.boom_radius, own=np.full(len(ri), panel_index))
+    out[ri[ok], ci[ok]] = True
+    return out
 
 
 __all__ = [

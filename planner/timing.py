@@ -165,7 +165,7 @@ def stow_waypoints(q_from: Sequence[float], robot: RobotParams, base_pose=None, 
     from planner.boompath import MoveChecker, boom_waypoints, own_panels, site_model
 
     model = site_model(site)
-    chk = MoveChecker(model, base_pose, own_panels(model, base_pose, [q0]))
+    chk = MoveChecker(model, base_pose, own_panels(model, base_pose, [q0]), ends=[q0, stow])
     if chk.path_clear(q0, two):
         return two
     return boom_waypoints(base_pose, q0, stow, model)

@@ -6,7 +6,8 @@ expansion, ground footprints), RRP inverse kinematics, wrist alignment, the
 centre-of-pressure margin (every 5 cm along each stroke, and at both ends),
 coverage (shapely union of the pad rectangles clipped to their faces) and the
 doubly covered area (union of pairwise overlaps, exact) are all recomputed here
-from the spec's formulas. Both the shipped-scenario tests (``test_plans.py``)
+from the spec's formulas; so is the clearance of the boom, the pad and the rover
+footprint from the spec's solids (``spec_clearance.py``). Both the shipped-scenario tests (``test_plans.py``)
 and the fuzz tests (``test_plan_fuzz.py``) run it.
 
 Use :func:`check_plan` (raises ``AssertionError`` with a message on the first
@@ -19,6 +20,7 @@ import math
 
 import numpy as np
 import shapely
+from spec_clearance import check_stroke_clearance, footprint_clearance, site_solids
 
 #: top-level and summary keys of a plan, in the order of spec/plan.md
 TOP_KEYS = ["format", "created_by", "scenario", "frame", "robot", "mission", "stances", "strokes", "drives",
@@ -48,6 +50,7 @@ ROBOT_DEFAULTS = {
     "pitch_stiffness": 200.0,
     "yaw_stiffness": 200.0,
     "pad_width": 0.25,
+    "boom_radius": 0.05,
     "pad_stiffness": 800.0,
     "wrist_alignment_deg": 60.0,
     "stability_margin": 0.10,
@@ -67,6 +70,7 @@ MISSION_DEFAULTS = {
     "natural_frequency": 4.0,
     "damping_ratio": 1.0,
     "virtual_mass": 1.0,
+    "clearance": 0.05,
 }
 SAMPLE = 0.05  # [m] spacing of the checked points along a stroke
 
@@ -274,8 +278,10 @@ def _check_ids(plan: dict, faces: dict) -> tuple[dict, dict]:
     return stances, strokes
 
 
-def _check_strokes(plan: dict, faces: dict, strokes: dict, robot: dict, mission: dict, g: float) -> None:
-    """Every stroke from its stance: on its face, along the stroke axis, reachable every 5 cm, q_* = IK."""
+def _check_strokes(plan: dict, faces: dict, strokes: dict, robot: dict, mission: dict, g: float,
+                   solids: list) -> None:
+    """Every stroke from its stance: on its face, along the stroke axis, reachable every 5 cm, q_* = IK,
+    boom and pad clear every 5 cm."""
     ylo, yhi = np.radians(robot["yaw_limits_deg"])
     plo, phi = np.radians(robot["pitch_limits_deg"])
     elo, ehi = robot["extension_limits"]
@@ -327,6 +333,10 @@ def _check_strokes(plan: dict, faces: dict, strokes: dict, robot: dict, mission:
             assert np.all(ang <= align_max), f"{kid}: wrist alignment {np.degrees(ang.max()):.3f} deg"
             m = cop_margin(base[2], q, face.n, k["force"], robot, g)
             assert np.all(m >= robot["stability_margin"]), f"{kid}: margin {m.min():.5f} m"
+            mx, my, mz = robot["mount"]
+            cy, sy = math.cos(base[2]), math.sin(base[2])
+            pivot = np.array([base[0] + cy * mx - sy * my, base[1] + sy * mx + cy * my, mz])
+            check_stroke_clearance(kid, pivot, sample_points(p0, p1), face, solids, robot, mission)
             worst = min(worst, float(m.min()))
             for key, p in (("q_start", p0), ("q_end", p1)):
                 qq = ik(base, p, robot)
@@ -423,7 +433,8 @@ def overlap_bound(face: Face, pad: float, overlap: float, axis: str) -> float:
 
 
 def _check_drives(plan: dict, faces: dict, stances: dict, robot: dict, mission: dict, site: dict) -> float:
-    """Chained legs, endpoints, spacing, bounds, collisions, lengths; stance footprints; returns the total."""
+    """Chained legs, endpoints, spacing, bounds, collisions, lengths; stance footprints; clearance from the
+    solids' ground shapes; returns the total."""
     seq = ["start"] + [st["id"] for st in plan["stances"]]
     if mission["return_to_start"]:
         seq.append("start")
@@ -442,6 +453,7 @@ def _check_drives(plan: dict, faces: dict, stances: dict, robot: dict, mission: 
         return bool(np.all((corners[..., 0] >= xmin) & (corners[..., 0] <= xmax)
                            & (corners[..., 1] >= ymin) & (corners[..., 1] <= ymax)))
 
+    clear = _FootprintClearance(doc_faces=faces, site=site, robot=robot, mission=mission, start=pose_of["start"])
     total = 0.0
     for d in legs:
         path = np.asarray(d["path"], dtype=float)
@@ -460,6 +472,7 @@ def _check_drives(plan: dict, faces: dict, stances: dict, robot: dict, mission: 
         assert inside(corners), f"{name}: the rover leaves the site bounds"
         hits = tree.query(shapely.polygons(corners), predicate="intersects")
         assert hits.shape[1] == 0, f"{name}: collides at entry {hits[0][:1]} with obstacle {hits[1][:1]}"
+        clear.check(name, path, corners)
         length = float(np.hypot(step[:, 0], step[:, 1]).sum())
         assert abs(d["length"] - length) <= 1e-4 + 1e-4 * length, f"{name}: length {d['length']} != {length}"
         total += d["length"]
@@ -468,7 +481,39 @@ def _check_drives(plan: dict, faces: dict, stances: dict, robot: dict, mission: 
         hits = tree.query(shapely.polygons(corners), predicate="intersects")
         assert hits.shape[1] == 0, "a stance footprint collides"
         assert inside(corners), "a stance leaves the bounds"
+        clear.check("stances", np.array([pose_of[x] for x in stances]), corners)
     return total
+
+
+class _FootprintClearance:
+    """The footprint keeps ``mission.clearance`` from the solids' ground shapes (panel footprints, keep-outs
+    with a height). The start may be closer (the rover stands there): within the relief radius of the
+    planner's README (the footprint's length plus two turning radii) of the start, no closer than the
+    start's own distance."""
+
+    def __init__(self, doc_faces: dict, site: dict, robot: dict, mission: dict, start) -> None:
+        self.c = float(mission.get("clearance", 0.05))
+        self.solids = [f.ground() for f in doc_faces.values()]
+        self.solids += [shapely.Polygon(k["polygon"]) for k in site.get("keep_out", []) or []
+                        if float(k.get("height", 0.0)) > 0.0]
+        self.flat = [shapely.Polygon(k["polygon"]) for k in site.get("keep_out", []) or []
+                     if not float(k.get("height", 0.0)) > 0.0]
+        self.start = np.asarray(start, dtype=float)
+        self.radius = max(robot["footprint"]) + 2.0 * robot["turning_radius"]
+        d0, _ = footprint_clearance(shapely.polygons(rover_polygons(self.start[None], robot["footprint"])),
+                                    self.solids, [])
+        self.start_d = float(d0[0])
+
+    def check(self, name: str, poses: np.ndarray, corners: np.ndarray) -> None:
+        d, _ = footprint_clearance(shapely.polygons(corners), self.solids, self.flat)
+        low = d < self.c - 1e-6
+        if not low.any():
+            return
+        near = np.hypot(poses[:, 0] - self.start[0], poses[:, 1] - self.start[1]) <= self.radius + 1e-6
+        ok = near & (d >= min(self.c, self.start_d) * 0.999 - 1e-6)
+        bad = np.flatnonzero(low & ~ok)
+        assert not len(bad), (f"{name}: the footprint at entry {int(bad[0])} is {d[bad[0]]:.4f} m from a solid "
+                              f"(clearance {self.c} m)")
 
 
 def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[str, float]:
@@ -486,7 +531,7 @@ def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[s
     g = float(site.get("gravity", 1.62))
     _check_header(plan, doc, robot, mission)
     stances, strokes = _check_ids(plan, faces)
-    _check_strokes(plan, faces, strokes, robot, mission, g)
+    _check_strokes(plan, faces, strokes, robot, mission, g, site_solids(doc, faces))
     per_face = _check_coverage(plan, faces, robot, mission, allow_uncovered)
     s = plan["summary"]
     assert s["panels"] == len(faces) and s["stances"] == len(stances) and s["strokes"] == len(strokes)

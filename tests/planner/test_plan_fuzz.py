@@ -26,7 +26,10 @@ from planner.plan import NoPlanError, dumps_plan, plan_scenario
 from planner.scenario import load_scenario
 
 #: seeds whose documents the loader accepts and that plan (checked when the list was made)
-SEEDS = [0, 2, 5, 6, 7, 8, 10, 13, 14, 17, 19, 20, 22, 23, 26, 27, 115]
+SEEDS = [0, 2, 5, 7, 8, 10, 13, 14, 17, 19, 20, 23, 26, 27, 115]
+#: seeds that planned before the clearance rules and no longer can, with what blocks every face: a face
+#: inside another panel's supports (6), a face lying within the clearance of the ground (22)
+NO_PLAN_SEEDS = {6: "pad would touch", 22: "the ground"}
 
 
 def _load(seed, tmp_path):
@@ -44,6 +47,13 @@ def test_generated_scenario_plan_meets_the_spec(seed, tmp_path):
         p.pop("created_by")
         p["summary"].pop("planning_time")
     assert dumps_plan(plan) == dumps_plan(again), "same scenario, same seed: different plans"
+
+
+@pytest.mark.parametrize("seed", sorted(NO_PLAN_SEEDS))
+def test_scenarios_the_clearance_rules_rule_out_say_why(seed, tmp_path):
+    _doc, sc = _load(seed, tmp_path)
+    with pytest.raises(NoPlanError, match=NO_PLAN_SEEDS[seed]):
+        plan_scenario(sc, seed=0)
 
 
 @pytest.mark.parametrize("seed", [5, 27])
