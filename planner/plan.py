@@ -42,8 +42,6 @@ EXACT_PANELS = 30
 #: tile side of the heuristic set cover [m]: larger tiles (better covers, slower MILPs) on
 #: instances with at most TILE_SMALL_ROWS elements
 TILE_SMALL, TILE_LARGE, TILE_SMALL_ROWS = 20.0, 12.0, 3000
-#: why a candidate is not offered to the set cover when the drive lattice finds no drive to it
-UNDRIVABLE = "no drive from the start pose found (drive lattice)"
 #: at most this many faces get second-round (dense) stance candidates; beyond, the first round stands
 DENSE_MAX_PANELS = 40
 
@@ -68,6 +66,34 @@ class _Timer:
         n = self._name
         self.seconds[n] = self.seconds.get(n, 0.0) + time.perf_counter() - self._t
         self.cpu[n] = self.cpu.get(n, 0.0) + time.process_time() - self._c
+
+
+def _key(pose: np.ndarray) -> tuple:
+    """A candidate pose as a dictionary key (the candidates are de-duplicated at 1e-4)."""
+    return tuple(np.round(np.asarray(pose, dtype=float) * 1e4).astype(np.int64).tolist())
+
+
+def _drivable(poses: np.ndarray, checker, lattice: DriveLattice, start: np.ndarray, junction: dict,
+              timer: _Timer) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """De-duplicated candidate poses and their ``free`` and ``drivable`` masks.
+
+    Junctions to the lattice (:meth:`planner.lattice.DriveLattice.connect`) are found for the free poses
+    not in ``junction`` yet and stored in it by :func:`_key`; the start pose joins at the lattice's root.
+    """
+    key = np.round(poses * 1e4).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    poses = poses[np.sort(first)]
+    free = checker.free(poses)
+    with timer("drivability"):
+        todo = [i for i in np.flatnonzero(free).tolist() if _key(poses[i]) not in junction]
+        at_start = [i for i in todo if np.array_equal(poses[i], start)]
+        for i in at_start:
+            junction[_key(poses[i])] = lattice.start_junction()
+        rest = [i for i in todo if i not in at_start]
+        for i, j in zip(rest, lattice.connect(poses[rest]) if rest else [], strict=True):
+            junction[_key(poses[i])] = j
+    drivable = np.array([bool(free[i]) and junction.get(_key(p)) is not None for i, p in enumerate(poses)])
+    return poses, free, drivable
 
 
 def plan_scenario(scenario: Scenario, seed: int = 0,
@@ -102,12 +128,20 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         say(f"drives: {lattice.reached} lattice states reachable from the start")
     poses, _owner = generate_candidates(scenario)
     poses = np.vstack([poses, start[None]])  # cleaning from where the rover stands is allowed
-    free = checker.free(poses)
-    all_poses = poses
-    fposes = poses[free]
+    junction: dict[tuple, Junction] = {}
+    # drivability before reachability and the set cover: a candidate is evaluated (and offered) only with
+    # a checked drive from the start (the same drive reversed brings the rover back)
+    all_poses, free, drivable = _drivable(poses, checker, lattice, start, junction, timer)
+    if not drivable.any():
+        raise NoPlanError(
+            f"scenario {scenario.name!r}: the start pose {tuple(round(v, 3) for v in site.start)} cannot reach "
+            f"any stance: none of the {int(free.sum())} collision-free candidate stances can be driven to "
+            "(walled off by keep-outs, panels or the site bounds: the rover footprint, keeping "
+            f"{mission.clearance:g} m from panels and tall keep-outs, cannot pass)")
+    fposes = all_poses[drivable]
     if loud:
-        say(f"stances: {len(fposes)}/{len(poses)} candidate poses are collision-free; "
-            f"{len(lanes)} strokes on {n_panels} panels")
+        say(f"stances: {int(free.sum())}/{len(all_poses)} candidate poses are collision-free, {len(fposes)} can be "
+            f"driven to; {len(lanes)} strokes on {n_panels} panels")
     with timer("reach"):
         table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
     # second round: faces with a lane no first-round stance reaches whole get dense candidates
@@ -117,40 +151,14 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     short = sorted({lanes[i].panel for i in np.nonzero(~whole)[0].tolist()})
     if short and len(short) <= DENSE_MAX_PANELS:
         extra, _ = generate_candidates(scenario, short, dense=True)
-        poses = np.vstack([poses, extra])
-        key = np.round(poses * 1e4).astype(np.int64)
-        _, first = np.unique(key, axis=0, return_index=True)
-        poses = poses[np.sort(first)]
-        free = checker.free(poses)
-        all_poses = poses
-        fposes = poses[free]
+        all_poses, free, drivable = _drivable(np.vstack([all_poses, extra]), checker, lattice, start, junction,
+                                              timer)
+        fposes = all_poses[drivable]
         if loud:
-            say(f"stances: {len(short)} faces not reached whole, {len(fposes)} collision-free candidates "
-                "with dense ones")
+            say(f"stances: {len(short)} faces not reached whole, {len(fposes)} drivable candidates with dense ones")
         with timer("reach"):
             table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
-    # drivability before the set cover: a candidate is offered only with a checked drive from the start
-    # (the same drive reversed brings the rover back)
-    useful = np.unique(np.concatenate([table.whole_cand] + [c for c, _ in table.partial.values()]))
-    junction: dict[int, Junction] = {}
-    with timer("drivability"):
-        at_start = np.flatnonzero(np.all(fposes[useful] == start, axis=1))
-        for c in useful[at_start].tolist():
-            junction[c] = lattice.start_junction()
-        rest = [c for c in useful.tolist() if c not in junction]
-        for c, j in zip(rest, lattice.connect(fposes[rest]) if rest else [], strict=True):
-            if j is not None:
-                junction[c] = j
-    banned = {int(c) for c in useful.tolist() if int(c) not in junction}
-    drive_failures = {c: UNDRIVABLE for c in banned}
-    if len(useful) and not junction:
-        raise NoPlanError(
-            f"scenario {scenario.name!r}: the start pose {tuple(round(v, 3) for v in site.start)} cannot reach "
-            f"any stance: none of the {len(useful)} stances that reach a face can be driven to (walled off by "
-            "keep-outs, panels or the site bounds: the rover footprint, keeping "
-            f"{mission.clearance:g} m from panels and tall keep-outs, cannot pass)")
-    if loud:
-        say(f"drives: {len(junction)} of {len(useful)} useful candidates can be driven to")
+    banned: set[int] = set()  # (every candidate of the table can be driven to)
     # tie-breaker between minimum covers: the smallest stability margin over what a candidate reaches
     preference = np.full(len(fposes), 0.0)
     if len(table.whole_cand):
@@ -159,8 +167,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         preference = np.where(np.isfinite(worst), worst, 0.0)
     mat, lanes_whole, runs = cover_elements(table, len(lanes), len(fposes), banned)
     if mat.shape[0] == 0:
-        reasons = explain_uncovered(scenario, lanes, table, [], all_poses, free, fposes, banned,
-                                    drive_failures, model, site=site_model)
+        reasons = explain_uncovered(scenario, lanes, table, [], all_poses, free, drivable, model,
+                                    site=site_model)
         lines = "; ".join(f"{p['panel']}: {p['reason']}" for p in reasons)
         raise NoPlanError(f"scenario {scenario.name!r}: no stroke can be reached and kept clear from any "
                           f"stance the rover can drive to, nothing to plan ({lines})")
@@ -196,8 +204,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         for li, (a, b) in enumerate(legs):
             pa = start if a < 0 else fposes[a]
             pb = start if b < 0 else fposes[b]
-            ja = lattice.start_junction() if a < 0 else junction[a]
-            jb = lattice.start_junction() if b < 0 else junction[b]
+            ja = lattice.start_junction() if a < 0 else junction[_key(fposes[a])]
+            jb = lattice.start_junction() if b < 0 else junction[_key(fposes[b])]
             try:
                 drives.append(plan_drive(pa, pb, checker, robot, site.bounds, seed,
                                          fallback=lattice.leg(ja, jb)))
@@ -209,8 +217,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     with timer("build"):
         plan = build_plan(scenario, lanes, table, fposes, seq, pieces, drives, legs, checker, site_model)
         plan["uncovered"] = explain_uncovered(scenario, lanes, table, plan.pop("_pieces_kept"), all_poses,
-                                              free, fposes, banned, drive_failures, model,
-                                              covered=plan.pop("_covered"), site=site_model)
+                                              free, drivable, model, covered=plan.pop("_covered"),
+                                              site=site_model)
     plan["summary"]["planning_time"] = rnd(time.perf_counter() - t0)
     plan["summary"] = plan.pop("summary")  # keep "summary" last
     if not (with_bound or n_panels <= EXACT_PANELS):
@@ -220,8 +228,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
             f"(gap {len(seq) - lower_bound:g})")
     plan_info = {"lower_bound": lower_bound, "candidates": len(fposes), "cover_seconds": cover_seconds,
                  "bound_seconds": bound_seconds, "cover_matrix": mat, "seconds": dict(timer.seconds), "cpu_seconds": dict(timer.cpu),
-                 "clearance_seconds": site_model.stats["seconds"], "drivable": len(junction),
-                 "useful": len(useful), "lattice_states": lattice.reached,
+                 "clearance_seconds": site_model.stats["seconds"], "drivable": int(drivable.sum()),
+                 "free": int(free.sum()), "lattice_states": lattice.reached,
                  "reach_whole_pairs": table.reach_whole, "clear_whole_pairs": len(table.whole_cand)}
     _LAST_INFO.clear()
     _LAST_INFO.update(plan_info)

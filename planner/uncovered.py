@@ -152,8 +152,7 @@ def _uncovered_points(scenario: Scenario, lanes, table: ReachTable, pieces, k: i
 
 
 def explain_uncovered(scenario: Scenario, lanes, table: ReachTable, pieces, all_poses: np.ndarray,
-                      free: np.ndarray, fposes: np.ndarray, banned: set[int],
-                      drive_failures: dict[int, str], model: ReachModel,
+                      free: np.ndarray, drivable: np.ndarray, model: ReachModel,
                       covered: dict[int, float] | None = None, site: SiteModel | None = None) -> list[dict]:
     """The ``uncovered`` list of the plan: one entry per panel not fully covered.
 
@@ -161,21 +160,15 @@ def explain_uncovered(scenario: Scenario, lanes, table: ReachTable, pieces, all_
         scenario: the scenario.
         lanes, table: coverage lanes and their reach table.
         pieces: the strokes kept in the plan (:class:`planner.assign.Piece`).
-        all_poses: every candidate pose (M, 3), ``free`` its collision mask;
-            ``fposes = all_poses[free]``, the indices the table and ``banned`` use.
-        banned: candidates (``fposes`` indices) that could not be driven to.
-        drive_failures: their drive error messages.
+        all_poses: every candidate pose (M, 3), ``free`` its collision mask, ``drivable`` the mask of
+            the free ones the drive lattice reaches (``all_poses[drivable]``: the table's candidates).
         model: the reachability model.
         covered: covered area [m^2] per panel index (None: nothing covered).
         site: the collision model (built here when not given).
     """
     covered = covered or {}
-    free_idx = np.flatnonzero(free)
-    usable = free.copy()
-    undrivable = np.zeros(len(all_poses), dtype=bool)
-    for b in banned:
-        usable[free_idx[b]] = False
-        undrivable[free_idx[b]] = True
+    usable = free & drivable
+    undrivable = free & ~drivable
     near = None
     checker = None
     out = []
