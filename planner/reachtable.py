@@ -177,23 +177,55 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
         idx = np.flatnonzero(keep)
         if len(idx):
             uc, inv = np.unique(ci[idx], return_inverse=True)
-            env, decided, b_blk, a_blk = envelope_clear(site, scenario, k, [lanes[i] for i in lane_ids],
-                                                        poses[cands[uc]])
-            # the ray access envelope failed, the boom's did not: the access from above, face-wide
-            boom_ok = decided.copy()
-            boom_ok[np.unique(b_blk[0])] = False
-            retry = np.flatnonzero(boom_ok & ~env)
+            # the envelopes of each candidate over the lanes it reaches whole (from its first to its last:
+            # an envelope over lanes it cannot reach is wider than need be, and may not be decided)
+            n_u = len(uc)
+            above_dec = np.zeros(n_u, dtype=bool)
+            blk = {"b": ([], []), "a": ([], []), "up": ([], [])}
+            first = np.full(n_u, n_l, dtype=np.int64)
+            last = np.full(n_u, -1, dtype=np.int64)
+            np.minimum.at(first, inv, li[idx])
+            np.maximum.at(last, inv, li[idx])
+            lane_offs = np.array([lanes[i].offset for i in lane_ids])
+            offsets = np.column_stack([lane_offs[first], lane_offs[last]])
+            face_lanes_k = [lanes[i] for i in lane_ids]
+            b_ok, r_ok, dec, b_blk, a_blk = envelope_clear(site, scenario, k, face_lanes_k, poses[cands[uc]],
+                                                           offsets)
+            boom_ok, decided, acc_ok = b_ok, dec, r_ok.copy()
+            for key, (rows, sol) in (("b", b_blk), ("a", a_blk)):
+                blk[key][0].append(rows)
+                blk[key][1].append(sol)
+            # where the ray access fails over these lanes, the access from above
+            retry = np.flatnonzero(dec & ~r_ok)
             if len(retry):
-                above, _, _ = above_envelope(site, scenario, k, [lanes[i] for i in lane_ids],
-                                             poses[cands[uc[retry]]])
-                env[retry[above]] = True
-            for sel, restricted in ((~env[inv] & decided[inv], True), (~decided[inv], False)):
+                above, adec, (rows, sol) = above_envelope(site, scenario, k, face_lanes_k, poses[cands[uc[retry]]],
+                                                          offsets[retry])
+                acc_ok[retry[above]] = True
+                above_dec[retry[adec]] = True
+                blk["up"][0].append(retry[rows])
+                blk["up"][1].append(sol)
+
+            def cat(key):
+                rows, sol = blk[key]
+                return ((np.concatenate(rows), np.concatenate(sol)) if rows
+                        else (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)))
+
+            b_blk, a_blk, above_blk = cat("b"), cat("a"), cat("up")
+            done = boom_ok & acc_ok
+            for sel, restricted in ((~done[inv] & decided[inv], True), (~decided[inv], False)):
                 rest = idx[sel]
                 if not len(rest):
                     continue
-                pairs = (_expand(inv[sel], b_blk), _expand(inv[sel], a_blk)) if restricted else (None, None)
+                owner = inv[sel]
+                if restricted:
+                    kw = dict(boom_pairs=_expand(owner, b_blk), access_pairs=_expand(owner, a_blk),
+                              boom_known=boom_ok[owner], access_known=acc_ok[owner])
+                    if above_dec[owner].all():
+                        kw["above_pairs"] = _expand(owner, above_blk)
+                else:
+                    kw = {}
                 ok, _ = strokes_clear(site, scenario, k, poses[cands[ci[rest]]], pts[li[rest], 0],
-                                      pts[li[rest], -1], boom_pairs=pairs[0], access_pairs=pairs[1])
+                                      pts[li[rest], -1], **kw)
                 keep[rest[~ok]] = False
         w_cand.append(cands[ci[keep]])
         w_lane.append(lane_arr[li[keep]])

@@ -45,9 +45,9 @@ from planner.coverage import Lane, face_point
 from planner.field import Panel, Scenario
 from wbc.kinematics import forward, inverse, pivot_position
 
-#: angular margin [rad] inside the joint limits (and extension margin [m] beyond the shortest boom)
-#: within which a face's standoffs count as never clipped by the runner's aim
-ENVELOPE_ANGLE = 0.05
+#: angular margin [rad] inside the joint limits within which a face's standoffs (sampled on a grid)
+#: count as never clipped by the runner's aim
+ENVELOPE_ANGLE = 0.01
 #: :func:`above_envelope`: points sampled along each edge (the pitch and extension between them are
 #: bounded from the midpoints)
 EDGE_SAMPLES = 4
@@ -189,54 +189,62 @@ def outer_ends(panel: Panel, lanes: list[Lane], axis: str) -> np.ndarray:
 
 
 def envelope_clear(site: SiteModel, scenario: Scenario, panel_index: int, lanes: list[Lane],
-                   poses: np.ndarray):
+                   poses: np.ndarray, offsets: np.ndarray | None = None):
     """Every stroke of a face at once, from each base pose (C, 3): clear and accessible at its ends?
 
     Two shapes per pose: the hull of the pivot and the outer lanes' ends and standoffs (swept by
     ``boom_radius``: it holds every stroke's pyramid), and the hull of the pivot and the outer
     standoffs (swept by :func:`access_radius`: it holds every stroke end's access capsule). A pose
     from which some standoff of the face could be clipped to the joint limits is not decided here:
-    clipping bends the region out of these hulls.
+    clipping bends the region out of these hulls. ``offsets`` (C, 2): per pose the lateral offsets of
+    the first and last lane it is asked about (default: the face's outer lanes).
 
     Returns:
-        ``(ok (C,), decided (C,), boom_blockers, access_blockers)``: ``ok`` where both hulls are clear;
-        ``decided`` where no clipping can occur, so that only the blockers (``(pose rows, solids)`` of
-        each hull) can block a stroke of the face (:func:`strokes_clear`'s ``pairs``).
+        ``(boom_ok (C,), ray_ok (C,), decided (C,), boom_blockers, access_blockers)``: where each hull is
+        clear; ``decided`` where no clipping can occur, so that only the blockers (``(pose rows,
+        solids)`` of each hull) can block a stroke of the face (:func:`strokes_clear`'s ``pairs``).
     """
     panel = scenario.panels[panel_index]
     r = scenario.robot
-    ends = outer_ends(panel, lanes, scenario.mission.stroke_axis)
     n = len(poses)
+    offsets = _offsets(lanes, n, offsets)
+    half = lanes[0].half_length
+    ends = face_point(panel, scenario.mission.stroke_axis, offsets[:, [0, 0, 1, 1]],
+                      np.array([-half, half, -half, half]))  # (n, 4, 3)
     piv = pivot_position(poses, r)
-    offs = np.broadcast_to(standoff(ends, panel), (n, 4, 3))
-    boom = np.concatenate([piv[:, None, :], np.broadcast_to(ends, (n, 4, 3)), offs], axis=1)
+    offs = standoff(ends, panel)
+    boom = np.concatenate([piv[:, None, :], ends, offs], axis=1)
     acc = np.concatenate([piv[:, None, :], offs], axis=1)
-    # joints of the corners' standoffs well inside the limits (the face's other standoffs then are too:
-    # the margin covers the joints' curvature over a face)
-    q = inverse(poses[:, None, :], offs, r)
-    span = float(np.linalg.norm(ends - ends.mean(axis=0), axis=1).max())
-    lo = np.asarray(r.joint_lower) + [ENVELOPE_ANGLE, ENVELOPE_ANGLE, span]
-    hi = np.asarray(r.joint_upper) - [ENVELOPE_ANGLE, ENVELOPE_ANGLE, 0.0]
+    # the standoffs' joints inside the limits, so that the runner's aim clips none: sampled on a 3 x 3 grid
+    # of the outer lanes' rectangle (yaw and pitch vary slowly over a face: a small margin covers the rest),
+    # the shortest extension against the pivot's exact distance to that rectangle
+    grid = np.array([(a, b) for a in (0.0, 0.5, 1.0) for b in (0.0, 0.5, 1.0)])
+    o0, o1, o2 = offs[:, 0], offs[:, 1], offs[:, 2]  # corners (lo, -), (lo, +), (hi, -)
+    pts = o0[:, None] + grid[None, :, :1] * (o2 - o0)[:, None] + grid[None, :, 1:] * (o1 - o0)[:, None]
+    q = inverse(poses[:, None, :], pts, r)
+    m = ENVELOPE_ANGLE
+    lo = np.asarray(r.joint_lower) + [m, m, -np.inf]
+    hi = np.asarray(r.joint_upper) - [m, m, 0.0]
     decided = np.all((q >= lo) & (q <= hi), axis=(1, 2))
-    # the boom holds still at every standoff of the face, a margin beyond the corners' pitch
+    decided &= _rectangle_distance(piv, o0, o1 - o0, o2 - o0) >= r.extension_limits[0]
+    # the boom holds still at every standoff of the face (the pitch a margin beyond the sampled ones)
     q_hi = q.copy()
-    q_hi[..., 1] += ENVELOPE_ANGLE
-    decided &= np.all(air_holds(q_hi, r, float(scenario.site.gravity), reserve=ENVELOPE_ANGLE), axis=1)
+    q_hi[..., 1] += m
+    decided &= np.all(air_holds(q_hi, r, float(scenario.site.gravity), reserve=m), axis=1)
     idx = np.flatnonzero(decided)
-    ok = np.zeros(n, dtype=bool)
+    boom_ok, ray_ok = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     empty = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
     if not len(idx):
-        return ok, decided, empty, empty
+        return boom_ok, ray_ok, decided, empty, empty
     own = np.full(len(idx), panel_index)
     ok1, _, (b_rows, b_sol) = site.clear(boom[idx], r.boom_radius, own=own, blockers=True)
     ok2, _, (a_rows, a_sol) = site.clear(acc[idx], access_radius(scenario), own=own, blockers=True)
-    ok[idx] = ok1 & ok2
-    # a hull that reaches the ground: leave it to the strokes (the ground is checked there anyway)
-    return ok, decided, (idx[b_rows], b_sol), (idx[a_rows], a_sol)
+    boom_ok[idx], ray_ok[idx] = ok1, ok2
+    return boom_ok, ray_ok, decided, (idx[b_rows], b_sol), (idx[a_rows], a_sol)
 
 
 def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes: list[Lane],
-                   poses: np.ndarray):
+                   poses: np.ndarray, offsets: np.ndarray | None = None):
     """The access from above to every stroke end of a face at once, from each base pose (C, 3).
 
     The stroke ends lie on two edges of the face's lane rectangle. Along each edge the aimed
@@ -246,7 +254,8 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
     points, one column per sample, scaled out by the cosines of the half yaw and pitch steps so that
     they circumscribe the spherical patches between them: the boom's wedge from the pivot (swept by
     the boom radius and the ray deviation), the band of the pad's arcs (inner points at the shortest
-    extension), and the fan of the raised rays (both swept by :func:`access_radius`).
+    extension), and the fan of the raised rays (both swept by :func:`access_radius`). ``offsets``
+    as :func:`envelope_clear`'s.
 
     Returns:
         ``(ok (C,), decided (C,), blockers)``: ``decided`` where no standoff is clipped (else the
@@ -255,10 +264,9 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
     panel = scenario.panels[panel_index]
     r = scenario.robot
     axis = scenario.mission.stroke_axis
-    offs = [ln.offset for ln in lanes]
-    lo_off, hi_off = min(offs), max(offs)
-    half = lanes[0].half_length
     n = len(poses)
+    offsets = _offsets(lanes, n, offsets)
+    half = lanes[0].half_length
     piv = pivot_position(poses, r)
     ok = np.ones(n, dtype=bool)
     decided = np.ones(n, dtype=bool)
@@ -267,9 +275,10 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
     acc_r = access_radius(scenario)
     top_limit = r.pitch_limits[1] - ABOVE_RESERVE
     for end in (-half, half):
-        fine = np.linspace(lo_off, hi_off, 2 * EDGE_SAMPLES - 1)  # the samples and the midpoints between
-        pts = face_point(panel, axis, fine, np.full(len(fine), end))
-        s, clipped = aim(poses[:, None, :], pts[None], panel, r)  # (C, 2E-1, 3)
+        f = np.linspace(0.0, 1.0, 2 * EDGE_SAMPLES - 1)  # the samples and the midpoints between
+        fine = offsets[:, :1] + f[None] * (offsets[:, 1:] - offsets[:, :1])  # (C, 2E-1)
+        pts = face_point(panel, axis, fine, np.full(fine.shape, end))
+        s, clipped = aim(poses[:, None, :], pts, panel, r)  # (C, 2E-1, 3)
         decided &= ~clipped.any(axis=1)
         q_all = inverse(poses[:, None, :], s, r)
         q, q_mid = q_all[:, ::2], q_all[:, 1::2]
@@ -305,7 +314,7 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
         band = np.concatenate([column(t_lo, t_top, 3, np.maximum(e - m_e[:, None], 0.0), scale=False),
                                column(t_lo, t_top, 3, e)], axis=1)
         raised = np.concatenate([piv[:, None, :], column(t_top - 2.0 * m_th[:, None], t_top, 2, e)], axis=1)
-        idx = np.flatnonzero(ok & decided)
+        idx = np.flatnonzero(decided)  # every hull of every decided pose: its blockers restrict the strokes
         for shape, radius in ((wedge, boom_r), (band, acc_r), (raised, acc_r)):
             if not len(idx):
                 break
@@ -314,7 +323,6 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
             ok[idx[~good]] = False
             rows_all.append(idx[rows])
             sol_all.append(sol)
-            idx = idx[good]
     ok &= decided
     cat = np.concatenate
     blockers = (cat(rows_all) if rows_all else np.zeros(0, dtype=np.int64),
@@ -324,14 +332,17 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
 
 def strokes_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
                   t0: np.ndarray, t1: np.ndarray, boom_pairs: tuple | None = None,
-                  access_pairs: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+                  access_pairs: tuple | None = None, above_pairs: tuple | None = None,
+                  boom_known: np.ndarray | None = None, access_known: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
     """(N,) bool: the stroke ``t0 -> t1`` (N, 3) is clear from base pose (N, 3), its ends accessible.
 
     Boom pyramid ``P; T0 T1 S1 S0`` swept by ``boom_radius``, then the access capsules ``P S0`` and
     ``P S1``. A stroke whose standoffs the runner would clip to the joint limits anywhere along it
-    is not decided here (``False``): :func:`cells_clear` does that cell by cell. ``boom_pairs`` and
-    ``access_pairs`` (``(rows, solids)``) restrict the solids checked, as :func:`envelope_clear`'s
-    blockers may. Returns ``(ok, culprit)``.
+    is not decided here (``False``): :func:`cells_clear` does that cell by cell. ``boom_pairs``,
+    ``access_pairs`` and ``above_pairs`` (``(rows, solids)``) restrict the solids checked, as the
+    envelopes' blockers may; ``boom_known`` and ``access_known`` (N,) mark the rows an envelope has
+    proven clear already (those checks are skipped). Returns ``(ok, culprit)``.
     """
     panel = scenario.panels[panel_index]
     r = scenario.robot
@@ -347,20 +358,44 @@ def strokes_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: 
     ok &= ~(c0 | c1 | cm) & (_segment_distance(piv, standoff(t0, panel), standoff(t1, panel))
                              >= r.extension_limits[0] + ENVELOPE_ANGLE)
     for t in (t0, t1):
-        idx = np.flatnonzero(ok)
+        idx = np.flatnonzero(ok if access_known is None else ok & ~access_known)
         if not len(idx):
-            break
-        sub = None
-        if access_pairs is not None:
-            where = np.full(n, -1, dtype=np.int64)
-            where[idx] = np.arange(len(idx))
-            rows, sol = (np.asarray(x, dtype=np.int64) for x in access_pairs)
-            m = where[rows] >= 0
-            sub = (where[rows[m]], sol[m])
-        ok_a, cul_a = access_clear(site, scenario, panel_index, poses[idx], t[idx], pairs=sub)
+            continue
+        ok_a, cul_a = access_clear(site, scenario, panel_index, poses[idx], t[idx],
+                                   pairs=_subset(access_pairs, idx, n), above_pairs=_subset(above_pairs, idx, n))
         ok[idx] = ok_a
         cul[idx] = cul_a
     return ok, cul
+
+
+def _rectangle_distance(p: np.ndarray, o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) distance [m] from points ``p`` (N, 3) to the rectangles ``o + s a + t b``, ``s, t`` in [0, 1]
+    (``o``, ``a``, ``b`` (N, 3) or (3,), ``a`` and ``b`` orthogonal)."""
+    d = p - o
+    aa = np.maximum(np.sum(a * a, axis=-1), 1e-24)
+    bb = np.maximum(np.sum(b * b, axis=-1), 1e-24)
+    s_ = np.clip(np.sum(d * a, axis=-1) / aa, 0.0, 1.0)
+    t_ = np.clip(np.sum(d * b, axis=-1) / bb, 0.0, 1.0)
+    return np.linalg.norm(d - s_[..., None] * a - t_[..., None] * b, axis=-1)
+
+
+def _offsets(lanes: list[Lane], n: int, offsets: np.ndarray | None) -> np.ndarray:
+    """(n, 2) lateral offsets of the first and last lane per pose (default: the outer lanes of ``lanes``)."""
+    if offsets is not None:
+        return np.asarray(offsets, dtype=float).reshape(n, 2)
+    offs = [ln.offset for ln in lanes]
+    return np.broadcast_to(np.array([min(offs), max(offs)]), (n, 2))
+
+
+def _subset(pairs: tuple | None, rows: np.ndarray, n: int) -> tuple | None:
+    """``(rows, solids)`` pairs re-indexed to the subset ``rows`` of ``n`` rows (None stays None)."""
+    if pairs is None:
+        return None
+    where = np.full(n, -1, dtype=np.int64)
+    where[rows] = np.arange(len(rows))
+    r, sol = (np.asarray(x, dtype=np.int64) for x in pairs)
+    m = where[r] >= 0
+    return where[r[m]], sol[m]
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -395,15 +430,17 @@ def above_shapes(poses: np.ndarray, aimed: np.ndarray, robot) -> tuple[np.ndarra
 
 
 def access_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
-                 points: np.ndarray, pairs: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 points: np.ndarray, pairs: tuple | None = None, above_pairs: tuple | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """(N,) bool: a clear access move from stowed reaches the aimed standoff of face ``points`` (N, 3)
     from base ``poses`` (N, 3), and leaves it the reverse way.
 
     The ray move (the capsule of :func:`access_radius` from the pivot to the standoff; ``pairs``
     restricts its solids, as :func:`envelope_clear`'s blockers may), else the access from above
     (:func:`above_shapes` swept by the same radius; only where the turn at the shortest extension is
-    clear in every direction, :func:`swing_clear`). Returns ``(ok, culprit)`` (the ray's culprit
-    where neither is clear).
+    clear in every direction, :func:`swing_clear`; ``above_pairs`` restricts its solids, as
+    :func:`above_envelope`'s blockers may). Returns ``(ok, culprit)`` (the ray's culprit where neither
+    is clear).
     """
     panel = scenario.panels[panel_index]
     r = scenario.robot
@@ -430,12 +467,12 @@ def access_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: n
         sector, arc, ray = above_shapes(poses[rest], s[rest], r)
         boom_r = r.boom_radius + RAY_DEVIATION + 0.5 * SAMPLE_GAP
         ok_a = np.ones(len(rest), dtype=bool)
-        for shape, radius, fan in ((sector, boom_r, True), (arc, access_radius(scenario), False),
-                                   (ray, access_radius(scenario), True)):
+        sub = _subset(above_pairs, rest, len(poses))
+        for shape, radius in ((sector, boom_r), (arc, access_radius(scenario)), (ray, access_radius(scenario))):
             idx = np.flatnonzero(ok_a)
             if len(idx):
-                check = site.clear
-                ok_a[idx] = check(shape[idx], radius, own=own[rest][idx])[0]
+                ok_a[idx] = site.clear(shape[idx], radius, own=own[rest][idx],
+                                       pairs=_subset(sub, idx, len(rest)))[0]
         ok[rest] = ok_a
     return ok, np.where(ok, NONE, cul)
 
