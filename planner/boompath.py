@@ -67,9 +67,9 @@ DETOURS = (0.5, -0.5, 1.0, -1.0, 1.5, -1.5)
 #: most samples of one joint move
 MAX_MOVE_SAMPLES = 20_000
 #: RRT-Connect: iteration cap, range [rad or m], motion validation step [rad or m]
-RRT_ITERATIONS = 4000
+RRT_ITERATIONS = 1000
 RRT_RANGE = 0.5
-RRT_RESOLUTION = 0.02
+RRT_RESOLUTION = 0.05
 #: seed of the RRT-Connect search (the same move always gives the same path)
 RRT_SEED = 12345
 

@@ -33,7 +33,7 @@ from planner.planfile import dumps_plan, rnd, write_plan
 from planner.reach import ReachModel
 from planner.reachtable import build_reach_table
 from planner.stances import cover_lower_bound, generate_candidates, set_cover
-from planner.uncovered import explain_uncovered
+from planner.uncovered import UNDRIVABLE_TEXT, explain_uncovered
 
 #: fields with at least this many panels report progress
 PROGRESS_PANELS = 50
@@ -170,6 +170,12 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         reasons = explain_uncovered(scenario, lanes, table, [], all_poses, free, drivable, model,
                                     site=site_model)
         lines = "; ".join(f"{p['panel']}: {p['reason']}" for p in reasons)
+        if reasons and all(UNDRIVABLE_TEXT in p["reason"] for p in reasons):
+            raise NoPlanError(
+                f"scenario {scenario.name!r}: the start pose {tuple(round(v, 3) for v in site.start)} cannot "
+                "reach any stance that reaches a face: they are walled off by keep-outs, panels or the site "
+                f"bounds (the rover footprint, keeping {mission.clearance:g} m from panels and tall keep-outs, "
+                f"cannot pass) ({lines})")
         raise NoPlanError(f"scenario {scenario.name!r}: no stroke can be reached and kept clear from any "
                           f"stance the rover can drive to, nothing to plan ({lines})")
     if loud:

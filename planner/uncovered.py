@@ -55,6 +55,8 @@ from planner.strokeclear import axes, points_accessible, swing_clear
 from planner.timing import APPROACH_STANDOFF
 from wbc.kinematics import pivot_position
 
+#: the reason of parts that only stances the rover cannot drive to reach
+UNDRIVABLE_TEXT = "no stance that can be driven to reaches it"
 #: uncovered areas below this are rounding, not gaps [m^2]
 AREA_EPS = 1e-6
 #: largest number of points evaluated per panel to find the reason
@@ -259,8 +261,8 @@ def _reason(scenario, model, site, checker, all_poses, cands, usable, undrivable
     by_usable = ok[use].any(axis=0) if use.any() else np.zeros(len(pts), dtype=bool)
     rest = ~by_usable
     if drv.any() and (ok[drv][:, rest].any()):
-        return ("no stance that can be driven to reaches it: the stances that reach it clear are walled off "
-                "from the start pose, or the drive lattice found no drive to them")
+        return (f"{UNDRIVABLE_TEXT}: the stances that reach it clear are walled off from the start pose, or "
+                "the drive lattice found no drive to them")
     if use.any() and reach_ok[use][:, rest].any():
         # reached, but not clear, from every usable stance: the most frequent clearance failure, named
         c, u = ccode[use][:, rest], ccul[use][:, rest]

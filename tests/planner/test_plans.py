@@ -41,7 +41,8 @@ def document_of(sc) -> dict:
             "bounds": {"x": [xmin, xmax], "y": [ymin, ymax]},
             "gravity": site.gravity,
             "start": {"x": site.start[0], "y": site.start[1], "yaw_deg": math.degrees(site.start[2])},
-            "keep_out": [{"name": k.name, "polygon": np.asarray(k.polygon).tolist()} for k in site.keep_out],
+            "keep_out": [{"name": k.name, "polygon": np.asarray(k.polygon).tolist(),
+                          **({"height": k.height} if k.height > 0 else {})} for k in site.keep_out],
         },
         "panels": [
             {"id": p.id, "center": np.asarray(p.center).tolist(), "width": p.width, "height": p.height,

@@ -80,7 +80,15 @@ def test_candidates_stand_in_front_of_the_face_and_face_it():
     poses, owner = generate_candidates(sc)
     panel = sc.panels[0]
     assert len(poses) > 20 and np.all(owner == 0)
+    # on the outward side, the footprint keeping the clearance from the face's (the nearest rover edge
+    # 0.6 m from the centre when it stands along the face, 0.8 m when it faces it)
     rel = poses[:, :2] - panel.center[:2]
-    assert np.all(rel @ panel.normal[:2] > 0.8)  # on the outward side, clear of the face
+    n = panel.normal[:2] / np.linalg.norm(panel.normal[:2])
     heading = np.column_stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])])
-    assert np.all(heading @ (-panel.normal[:2]) >= math.cos(math.radians(30)) - 1e-9)
+    facing = heading @ (-n)
+    half_depth = 0.5 * (1.6 * np.abs(facing) + 1.2 * np.sqrt(np.maximum(0.0, 1.0 - facing**2)))
+    assert np.all(rel @ n - half_depth >= sc.mission.clearance - 1e-9)
+    # facing the face, or standing along it (in an aisle, the boom yawed sideways)
+    along = np.abs(facing) <= 1e-9
+    assert np.all(along | (facing >= math.cos(math.radians(30)) - 1e-9))
+    assert along.any() and (~along).any()
