@@ -57,6 +57,7 @@ from wbc.params import RobotParams
 MAX_STEP = 0.25  # [m] spec limit between consecutive entries
 MAX_TURN = 0.2  # [rad] spec limit between consecutive entries
 COARSE_STEP = 0.3  # [m] arc step of the quick rejection pass before a curve is checked at full resolution
+GUIDED_ITERATIONS = 3000  # RRT-Connect iterations of a guided repair when a lattice fallback stands by
 
 
 class DriveError(LunarsweepError):
@@ -101,7 +102,7 @@ def leg_seed(seed: int, leg: int) -> int:
     return int(h % 0x7FFFFFFE) + 1
 
 
-class _RSSpace:
+class RSSpace:
     """A Reeds-Shepp state space and three scratch states; kept local to one plan_drive call."""
 
     def __init__(self, radius: float, bounds) -> None:
@@ -154,7 +155,7 @@ class _RSSpace:
                     lo = mid
                 else:
                     hi = mid
-                if hi - lo < 1e-13:
+                if (hi - lo) * d < 1e-8:  # [m] of arc
                     break
             return [0.5 * (lo + hi)]
         if depth >= 2:
@@ -200,7 +201,7 @@ class _RSSpace:
         return pts, d
 
 
-def _free_curve(rs: _RSSpace, checker: FootprintChecker, p, q, step: float) -> np.ndarray | None:
+def _free_curve(rs: RSSpace, checker: FootprintChecker, p, q, step: float) -> np.ndarray | None:
     """The Reeds-Shepp curve p -> q sampled at ``step`` if it is free there, else None.
 
     A coarse pass (no cusp refinement) rejects most blocked curves early.
@@ -211,11 +212,17 @@ def _free_curve(rs: _RSSpace, checker: FootprintChecker, p, q, step: float) -> n
     return pts if checker.free(pts).all() else None
 
 
-def _curve_free(rs: _RSSpace, checker: FootprintChecker, p, q, step: float) -> bool:
-    return _free_curve(rs, checker, p, q, step) is not None
+def _curve_free(rs: RSSpace, checker: FootprintChecker, p, q, step: float) -> bool:
+    """The curve p -> q is free at samples ``step`` apart (no cusp refinement: a search's test; the
+    chain it builds is sampled and checked again in full)."""
+    if step < COARSE_STEP and not checker.free(rs.sample(p, q, COARSE_STEP, cusps=False)[0]).all():
+        return False
+    return bool(checker.free(rs.sample(p, q, step, cusps=False)[0]).all())
 
 
-def _chain(rs: _RSSpace, waypoints: np.ndarray, step: float) -> np.ndarray:
+def _chain(rs: RSSpace, waypoints: np.ndarray, step: float) -> np.ndarray:
+    """Poses along the Reeds-Shepp curves joining ``waypoints``, at most ``step`` of arc apart, the
+    cusps among them (:meth:`RSSpace.sample`)."""
     parts = [rs.sample(waypoints[i], waypoints[i + 1], step)[0] for i in range(len(waypoints) - 1)]
     return np.vstack([parts[0]] + [p[1:] for p in parts[1:]])
 
@@ -243,6 +250,7 @@ def plan_drive(
     max_iterations: int = 20_000,
     resolution: float = 0.04,
     time_limit: float = 30.0,
+    fallback: np.ndarray | None = None,
 ) -> DrivePath:
     """Plan one collision-free Reeds-Shepp drive from ``from_pose`` to ``to_pose``.
 
@@ -260,6 +268,10 @@ def plan_drive(
         resolution: motion validation resolution of the search [m] along the curve.
         time_limit: wall-clock safety cap of one search [s]; a search that hits it
             raises :class:`DriveError` (set it so it never binds, for determinism).
+        fallback: a known free drive (K, 3) from ``from_pose`` to ``to_pose`` (the drive lattice's,
+            :meth:`planner.lattice.DriveLattice.leg`, entries at most 0.25 m / 0.2 rad apart). When the
+            direct curve is blocked, it is shortened (:func:`shortcut_path`) and returned: no search,
+            no failure.
 
     Returns:
         The :class:`DrivePath`.
@@ -282,7 +294,7 @@ def plan_drive(
                 f"drive {name} pose (x={p[0]:.3f} m, y={p[1]:.3f} m, yaw={p[2]:.3f} rad) is not free: "
                 f"the rover footprint collides with {', '.join(checker.colliding(p))}"
             )
-    rs = _RSSpace(r, bounds)
+    rs = RSSpace(r, bounds)
     if np.array_equal(p0, p1):
         path = np.vstack([p0, p1])
         return DrivePath(path=path, length=0.0, method="direct", waypoints=path.copy())
@@ -290,6 +302,26 @@ def plan_drive(
     path = _free_curve(rs, checker, p0, p1, step)
     if path is not None:
         return _finish(path, np.vstack([p0, p1]), "direct")
+    if fallback is not None:
+        # the clearance-grid guide first (short paths through the aisles), with local repairs only;
+        # whatever it does not finish, the drive lattice's path (known free) does
+        ctx = _SearchContext(rs, checker, r, bounds, seed, GUIDED_ITERATIONS, resolution, time_limit)
+        try:
+            waypoints = _guided(ctx, p0, p1, step, whole_site=False)
+        except DriveError:
+            waypoints = None
+        if waypoints is not None:
+            waypoints = _shortcut(rs, waypoints, checker, step)
+            path = _chain(rs, waypoints, step)
+            path[0], path[-1] = p0, p1
+            if checker.free(path).all():
+                return _finish(path, waypoints, "search")
+        path = shortcut_path(rs, np.asarray(fallback, dtype=float), checker)
+        path[0], path[-1] = p0, p1
+        bad = np.flatnonzero(~checker.free(path))
+        if len(bad):
+            raise DriveError(f"internal error: the drive lattice's path collides at {path[int(bad[0])].tolist()}")
+        return _finish(path, path[[0, -1]], "lattice")
     # 2. follow a guide path on the clearance grid, repairing blocked pieces with RRT-Connect
     from planner.geodesic import connected
 
@@ -330,7 +362,7 @@ def _finish(path: np.ndarray, waypoints: np.ndarray, method: str) -> DrivePath:
 
 @dataclass
 class _SearchContext:
-    rs: _RSSpace
+    rs: RSSpace
     checker: FootprintChecker
     radius: float
     bounds: tuple
@@ -378,8 +410,12 @@ def _guide_waypoints(poly: np.ndarray, p0: np.ndarray, p1: np.ndarray, spacing: 
     return np.vstack([p0, mid, p1])
 
 
-def _guided(ctx: _SearchContext, p0: np.ndarray, p1: np.ndarray, step: float) -> np.ndarray | None:
-    """Waypoints along the clearance-grid guide path joined by free Reeds-Shepp curves, or None."""
+def _guided(ctx: _SearchContext, p0: np.ndarray, p1: np.ndarray, step: float, whole_site: bool = True
+            ) -> np.ndarray | None:
+    """Waypoints along the clearance-grid guide path joined by free Reeds-Shepp curves, or None.
+
+    A blocked piece is repaired by RRT-Connect in a box around it, then (``whole_site``) in the whole site.
+    """
     from planner.geodesic import geodesic_grid
 
     rs, checker = ctx.rs, ctx.checker
@@ -425,6 +461,8 @@ def _guided(ctx: _SearchContext, p0: np.ndarray, p1: np.ndarray, step: float) ->
         try:
             piece = ctx.rrt(a, b, box, leg=i + 1)
         except DriveError:
+            if not whole_site:
+                raise
             piece = ctx.rrt(a, b, ctx.bounds, leg=i + 1)
         out += list(piece[1:])
         i = j
@@ -438,7 +476,7 @@ def _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit
 
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(seed) if int(seed) > 0 else 1)
-    rs = _RSSpace(rs.radius, bounds)
+    rs = RSSpace(rs.radius, bounds)
     ob = rs.ob
     space = rs.space
     si = ob.SpaceInformation(space)
@@ -487,7 +525,7 @@ def _search(rs, p0, p1, checker, r, seed, max_iterations, resolution, time_limit
 
 
 def _shortcut(
-    rs: _RSSpace,
+    rs: RSSpace,
     waypoints: np.ndarray,
     checker: FootprintChecker,
     step: float,
@@ -537,5 +575,65 @@ def _shortcut(
     return best
 
 
-def _chain_length(rs: _RSSpace, waypoints: np.ndarray) -> float:
+def shortcut_path(rs: RSSpace, poses: np.ndarray, checker: FootprintChecker, step: float | None = None
+                  ) -> np.ndarray:
+    """A free pose path (K, 3) shortened by single Reeds-Shepp curves where those are free.
+
+    Greedy and deterministic: from the current entry, the farthest later entry that one free curve
+    reaches (exponential then binary search over the entries; curves sampled every ``step`` [m] without
+    cusp refinement, which keeps the spec's spacing: the heading turns at most ``step / radius``);
+    where none does, the path's own next entry. The first and last entries are kept.
+    """
+    n = len(poses)
+    if n <= 2:
+        return poses.copy()
+    step = min(0.15, 0.9 * MAX_TURN * rs.radius) if step is None else float(step)
+
+    def curve(i: int, j: int) -> np.ndarray | None:
+        pts = rs.sample(poses[i], poses[j], step, cusps=False)[0]
+        return pts if checker.free(pts).all() else None
+
+    def final(i: int, j: int) -> np.ndarray | None:  # the accepted curve, its cusps among the samples
+        pts = rs.sample(poses[i], poses[j], step)[0]
+        return pts if checker.free(pts).all() else None
+
+    out = [poses[:1]]
+    i = 0
+    while i < n - 1:
+        best_j, best = i + 1, None
+        span = 2
+        last_ok = None
+        while i + span < n:
+            c = curve(i, i + span)
+            if c is None:
+                break
+            last_ok, best_j, best = i + span, i + span, c
+            span *= 2
+        hi = min(i + span, n - 1)
+        lo = best_j
+        if last_ok is not None and hi > lo:
+            c = curve(i, hi)
+            if c is not None:
+                lo, best = hi, c
+            else:
+                while hi - lo > 1:
+                    mid = (lo + hi) // 2
+                    c = curve(i, mid)
+                    if c is not None:
+                        lo, best = mid, c
+                    else:
+                        hi = mid
+            best_j = lo
+        if best is not None and best_j > i + 1:
+            best = final(i, best_j)
+        if best is None or best_j == i + 1:
+            out.append(poses[i + 1:i + 2])
+            i += 1
+        else:
+            out.append(best[1:])
+            i = best_j
+    return np.vstack(out)
+
+
+def _chain_length(rs: RSSpace, waypoints: np.ndarray) -> float:
     return float(sum(rs.distance(waypoints[i], waypoints[i + 1]) for i in range(len(waypoints) - 1)))

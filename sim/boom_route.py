@@ -2,11 +2,10 @@ r"""The executive's one call into the planner's boom routing: a clear boom move,
 
 :func:`boom_route` is the only place the mission runner asks for a boom move's waypoints (deploy,
 between strokes, stow), so that the routing can be swapped in one place. It calls
-:func:`planner.boompath.boom_waypoints` (today: the direct joint-space line, or a yaw detour around
-the faces near the rover) and returns ``None`` when that finds no clear route: the planner returns
-the direct line in that case, and this function tells the two apart by checking the direct line with
-the planner's own clearance test (:meth:`planner.boompath.FaceSet.segment_clear`). The executive
-then skips the stroke instead of pushing the boom through.
+:func:`planner.boompath.boom_waypoints` (the direct joint-space line when it is clear, else yaw
+detours, then a seeded RRT-Connect search, all checked against the site's solids with the boom's
+nominal sag by :class:`planner.boompath.MoveChecker`) and returns ``None`` when that finds no clear
+route: the executive then skips the stroke instead of pushing the boom through.
 """
 
 from __future__ import annotations
@@ -15,8 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planner.boompath import FaceSet, boom_waypoints
-from planner.timing import stow_q
+from planner.boompath import BoomPathError, boom_waypoints
+from planner.timing import stow_q, stow_waypoints
 from wbc.params import RobotParams
 
 
@@ -28,13 +27,14 @@ def boom_route(
 
     Args:
         base_pose: odometry ``(x, y, yaw)`` [m, m, rad].
-        q_from, q_to: boom joints [rad, rad, m].
-        scenario: the :class:`planner.field.Scenario` (its panels and solids).
-        robot: the robot settings.
+        q_from, q_to: boom joints [rad, rad, m] (the encoders' side).
+        scenario: the :class:`planner.field.Scenario` (its solids; the collision model is built once).
+        robot: the robot settings (unused: the scenario's robot is the one the planner routes for).
     """
-    qa, qb = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
-    waypoints = boom_waypoints(base_pose, qa, qb, scenario.panels, robot)
-    if len(waypoints) == 1 and not FaceSet(base_pose, scenario.panels, robot).segment_clear(qa, qb):
+    del robot
+    try:
+        waypoints = boom_waypoints(base_pose, q_from, q_to, scenario)
+    except BoomPathError:
         return None
     return [np.asarray(w, dtype=float) for w in waypoints]
 
@@ -43,25 +43,19 @@ def stow_route(
     base_pose: Sequence[float], q_from: Sequence[float], scenario, robot: RobotParams
 ) -> tuple[list[np.ndarray], bool]:
     """Waypoints of the stow from ``q_from``: retract the extension (a long boom is not swung), then
-    return yaw and pitch, each leg by :func:`boom_route`.
+    return yaw and pitch (:func:`planner.timing.stow_waypoints`, which routes around the solids when
+    those two moves are not clear).
 
     Returns:
-        ``(waypoints, clear)``; when a leg has no clear route it is taken straight (the stow must be
-        tried: the rover may not drive otherwise) and ``clear`` is False.
+        ``(waypoints, clear)``; when no clear stow exists the two moves are taken straight (the stow
+        must be tried: the rover may not drive otherwise) and ``clear`` is False.
     """
     q0 = np.asarray(q_from, dtype=float)
-    stow = stow_q(robot)
-    retracted = np.array([q0[0], q0[1], stow[2]])
-    out: list[np.ndarray] = []
-    clear = True
-    q = q0
-    for target in (retracted, stow):
-        legs = boom_route(base_pose, q, target, scenario, robot)
-        if legs is None:
-            legs, clear = [target], False
-        out.extend(legs)
-        q = target
-    return out, clear
+    try:
+        return [np.asarray(w, dtype=float) for w in stow_waypoints(q0, robot, base_pose, scenario)], True
+    except BoomPathError:
+        stow = stow_q(robot)
+        return [np.array([q0[0], q0[1], stow[2]]), stow], False
 
 
 __all__ = ["boom_route", "stow_route"]

@@ -179,6 +179,7 @@ class MissionRunner:
             config or PlantConfig(),
             base_pose=start,
             solids=site_solids(scenario),
+            q0=timing.stow_q(self.robot),
         )
         self.sensors = SensorSuite(self.plant, self.mission.tangential_rate, seed)
         self.sag = SagModel(self.robot, self.gravity)  # nominal: what the controller assumes
@@ -964,7 +965,7 @@ class MissionRunner:
             items.append((ln, float(s.get("speed", self.mission.sweep_speed)), s["q_start"], s["q_end"],
                           release, timing.standoff_joints(base, s["start"], normal, self.robot),
                           timing.standoff_joints(base, s["end"], normal, self.robot)))
-        sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario.panels)
+        sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario)
         self.planned_time += sweep + deploy
 
     # ------------------------------------------------------------------ results
