@@ -55,19 +55,29 @@ class ShearGains:
     """Settings of :class:`ShearCompensation`.
 
     Attributes:
-        enabled: apply the compensation (``False``: the feedforward is 0).
+        enabled: apply the compensation (``False``, the default: the feedforward is 0). Off since the
+            bending observer's corrections (:mod:`control.stick`, :mod:`control.boom_damping`) took its
+            place: with them the keep-out mission (1.2 m boom) tracks at 0.083 N RMS without it and
+            0.086 N with it, and at 2 m, 0° pitch its differentiated shear noise raised a 0.6 m stroke
+            from 0.2 to 0.44-0.51 N with 4 N peaks (issue 12).
         time_constant: low-pass time constant of the shear readings [s].
         max_loop_gain: the compensation acts where the static loop gain ``C_nn k_ee`` is at most this [1].
         max_speed: clamp of the feedforward normal speed [m/s].
+        max_coupling: ... and where ``|C_nt|`` and ``|C_nl|`` are at most this [m/N]: the feedforward
+            differentiates the noisy shear, and its noise is ``C_nt`` times about 2.4 N/s (the
+            datasheet's 0.05 N through the 0.02 s low-pass, per tick); 0.003 m/N keeps it below
+            7 mm/s (at 5 m and 0-10° pitch, ``C_nt`` 0.01-0.02 m/N, the clamped noise of 0.02 m/s
+            pushed the pad off the face: 1-8 contact losses per 0.6 m stroke).
     """
 
-    enabled: bool = True
+    enabled: bool = False
     time_constant: float = 0.02
     max_loop_gain: float = 2.0
     max_speed: float = 0.02
+    max_coupling: float = 0.003
 
     def __post_init__(self) -> None:
-        for name in ("time_constant", "max_loop_gain", "max_speed"):
+        for name in ("time_constant", "max_loop_gain", "max_speed", "max_coupling"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ControlError(f"shear compensation {name} must be finite and > 0, got {v!r}")
@@ -89,7 +99,13 @@ def compensation_scale(c_nn: float, k_pad: float, max_loop_gain: float) -> float
 
 
 def shear_coupling(
-    J_c: np.ndarray, k_yaw: float, k_pitch: float, R_WT: np.ndarray, k_pad: float, max_loop_gain: float
+    J_c: np.ndarray,
+    k_yaw: float,
+    k_pitch: float,
+    R_WT: np.ndarray,
+    k_pad: float,
+    max_loop_gain: float,
+    max_coupling: float = math.inf,
 ) -> tuple[float, float]:
     """``(α C_nt, α C_nl)`` [m/N] for :meth:`ShearCompensation.update`.
 
@@ -100,8 +116,9 @@ def shear_coupling(
         R_WT: task frame, columns ``(t, l, n)`` (``TaskFrame.R_WT``).
         k_pad: pad contact stiffness ``k_ee`` [N/m].
         max_loop_gain: :attr:`ShearGains.max_loop_gain` [1].
+        max_coupling: :attr:`ShearGains.max_coupling` [m/N] (default: no limit).
     """
-    return ShearCoupling(k_yaw, k_pitch, R_WT, k_pad, max_loop_gain)(J_c)
+    return ShearCoupling(k_yaw, k_pitch, R_WT, k_pad, max_loop_gain, max_coupling)(J_c)
 
 
 class ShearCoupling:
@@ -113,13 +130,19 @@ class ShearCoupling:
     """
 
     def __init__(
-        self, k_yaw: float, k_pitch: float, R_WT: np.ndarray, k_pad: float, max_loop_gain: float
+        self,
+        k_yaw: float,
+        k_pitch: float,
+        R_WT: np.ndarray,
+        k_pad: float,
+        max_loop_gain: float,
+        max_coupling: float = math.inf,
     ) -> None:
         R = np.asarray(R_WT, dtype=float)
         if R.shape[-2:] != (3, 3):
             raise ControlError(f"R_WT must have shape (..., 3, 3), got {R.shape}")
         self._R, self._inv_k = R, _inverse_stiffness(k_yaw, k_pitch)
-        self._k_pad, self._max_loop_gain = k_pad, max_loop_gain
+        self._k_pad, self._max_loop_gain, self._max_coupling = k_pad, max_loop_gain, max_coupling
 
     def __call__(self, J_c: np.ndarray) -> tuple[float, float]:
         """``(α C_nt, α C_nl)`` [m/N] at the tip Jacobian ``J_c`` (3, 2) [m/rad]."""
@@ -128,7 +151,10 @@ class ShearCoupling:
             raise ControlError(f"J_c must have shape (..., 3, 2), got {J.shape}")
         C = _task_compliance(J, self._inv_k, self._R)
         alpha = compensation_scale(float(C[2, 2]), self._k_pad, self._max_loop_gain)
-        return alpha * float(C[2, 0]), alpha * float(C[2, 1])
+        c_nt, c_nl = float(C[2, 0]), float(C[2, 1])
+        if max(abs(c_nt), abs(c_nl)) > self._max_coupling:
+            alpha = 0.0
+        return alpha * c_nt, alpha * c_nl
 
 
 class ShearCompensation:

@@ -56,9 +56,13 @@ from control.phases import (  # (the members as constants: see control.phases)
     Phase,
     PhaseConfig,
 )
+from control.boom_damping import BoomDamping, DampingGains
+from control.boom_observer import BoomObserver
+from control.stick import StickCompensation, StickGains
 from control.shear import ShearCompensation, ShearGains
 from control.stroke import Stroke
 from control.tangential import TangentialGains, TangentialLoop
+
 
 
 class StrokeController:
@@ -88,6 +92,10 @@ class StrokeController:
         t0: float | None = None,
         shear_gains: ShearGains | None = None,
         hold_glide: float = 0.2,
+        boom: BoomObserver | None = None,
+        damping_gains: DampingGains | None = None,
+        pad_stiffness: float = 800.0,
+        stick_gains: StickGains | None = None,
     ) -> None:
         if not (math.isfinite(hold_glide) and hold_glide >= 0):
             raise ControlError(f"hold_glide must be finite and >= 0 [s], got {hold_glide!r}")
@@ -102,6 +110,9 @@ class StrokeController:
         self.tangential = TangentialLoop(stroke.length, stroke.speed, mission.tangential_rate, gains)
         self.dt = 1.0 / mission.admittance_rate
         self.shear = ShearCompensation(self.dt, shear_gains)
+        self.boom = boom
+        self.damping = BoomDamping(damping_gains)
+        self.stick = StickCompensation(self.dt, stroke.speed, pad_stiffness, stick_gains)
         self._v_ff = 0.0  # [m/s] the shear feedforward in the last command's v_n
         self._phase = self.machine.phase
         self._travel = 0.0  # [m] normal travel since the phase began, + toward the face
@@ -170,7 +181,9 @@ class StrokeController:
         tip: np.ndarray | None = None,
         tip_time: float | None = None,
         shear: tuple[float, float] | None = None,
-        coupling: tuple[float, float] | None = None,
+        coupling: tuple[float, ...] | None = None,
+        q: np.ndarray | None = None,
+        wrist: np.ndarray | None = None,
     ) -> TaskCommand:
         """One control tick.
 
@@ -198,11 +211,16 @@ class StrokeController:
             self._travel += v_n_prev * (t - self._t)
         self._t = t
         self._achieved_n = None
+        boom = self.boom
+        if boom is not None and q is not None:
+            boom.predict(t, q, wrist)
         if tip is not None and tip_time is not None and tip_time != self._tip_time:
             # a new vision frame (the same estimate is handed in every tick until the next one)
             self._tip_time = tip_time
             s, lateral, _height = self.stroke.coordinates(tip)
             self.tangential.observe(float(s), float(lateral), float(tip_time))
+            if boom is not None:
+                boom.correct(tip, tip_time)
 
         sweep_done = self.tangential.done(t) if self.machine.phase == SWEEP else None
         before = self.machine.phase
@@ -224,8 +242,11 @@ class StrokeController:
             if mon.fresh:
                 if not (k_eq is not None and math.isfinite(k_eq) and k_eq > 0):
                     raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
+                v_bend = 0.0
+                if boom is not None and boom.t is not None and phase == SWEEP:
+                    v_bend = self.stick.update(boom, self.frame.n, k_eq)
                 v_n = self.admittance.update(mon.value, k_eq, self.stroke.force)
-                self._v_ff = self.shear.update(shear, coupling)
+                self._v_ff = self.shear.update(shear, coupling) + v_bend
                 v_n += self._v_ff
             else:  # a single missing sample (shorter than stale_after): keep the last velocity
                 v_n = self.admittance.velocity
@@ -241,8 +262,30 @@ class StrokeController:
             v_n = -cfg.liftoff_speed
         elif phase == RETRACT:
             v_n = -cfg.retract_speed
+        if boom is not None and boom.t is not None and not self.machine.finished:
+            dn, dt_, dl = self._damping_velocity()
+            v_n, v_t, v_l = v_n + dn, v_t + dt_, v_l + dl
+            if phase in (SETTLE, SWEEP):
+                self._v_ff += dn
         self._v_n_cmd = v_n
         return TaskCommand.of(v_n, v_t, v_l, int(phase))
+
+    def _damping_velocity(self) -> tuple[float, float, float]:
+        """The bending damping's servo offset rates (:mod:`control.boom_damping`) as a task velocity."""
+        boom = self.boom
+        (ky, kp), (iy, ip) = boom.k, boom.inertia()
+        uy, up = self.damping.update(
+            self.dt, boom.dynamic_deflection(), (math.sqrt(ky / iy), math.sqrt(kp / ip))
+        )
+        (a0, a1, a2), (b0, b1, b2) = boom.jacobian()
+        vx, vy, vz = uy * a0 + up * b0, uy * a1 + up * b1, uy * a2 + up * b2
+        f = self.frame
+        n, tt, ll = f.n, f.t, f.l
+        return (
+            -(vx * n[0] + vy * n[1] + vz * n[2]),
+            vx * tt[0] + vy * tt[1] + vz * tt[2],
+            vx * ll[0] + vy * ll[1] + vz * ll[2],
+        )
 
     def _contact_speed(self, k_eq: float) -> float:
         r"""Normal speed the admittance starts from at contact [m/s].

@@ -3,9 +3,10 @@ r"""Mission metrics: per-stroke force tracking, coverage from the pad's real foo
 ``metrics.json`` (``lunarsweep.metrics/1``)::
 
     {"format", "plan_sha256",
-     "strokes": [{"id", "rms_force_error", "max_abs_force_error", "sweep_start_peak_error",
+     "strokes": [{"id", "rms_force_error", "rms_force_error_after_contact", "max_abs_force_error",
+                  "sweep_start_peak_error", "first_touch_peak_force", "contact_losses",
                   "mean_force", "max_force", "contact_fraction", "events": [...]}],
-     "rms_force_error", "max_force", "coverage_planned", "coverage_achieved",
+     "rms_force_error", "rms_force_error_after_contact", "max_force", "coverage_planned", "coverage_achieved",
      "min_wheel_load", "tipped", "mission_time", "sim_seconds", "wall_seconds"}
 
 Definitions (forces in N, all from the plant's true contact force, not the
@@ -13,6 +14,13 @@ noisy sensor):
 
 * ``rms_force_error``: RMS of ``F − F_d`` over the sweep phase (which starts
   after the settle phase); the mission value pools every stroke's sweep ticks.
+* ``rms_force_error_after_contact``: RMS of ``F − F_d`` after initial contact, the benchtop
+  paper's definition: every tick from the first contact (the stroke's first SETTLE) to the
+  start of its lift-off (or retract), settle, holds and re-approaches included; the mission
+  value pools every stroke's ticks.
+* ``contact_losses``: times the contact was lost after the first contact (re-approaches).
+* ``first_touch_peak_force``: largest ``F`` from the first contact to the start of the first
+  sweep (the impact at first touch and the settle).
 * ``max_abs_force_error``: largest ``|F − F_d|`` during the sweep.
 * ``sweep_start_peak_error``: largest ``|F − F_d|`` in the first
   :data:`SWEEP_START_WINDOW` seconds of the sweep (pad stiction breaks away there).
@@ -57,11 +65,24 @@ class StrokeStats:
         self.max_force = 0.0
         self.sweep_t0: float | None = None
         self.events: list[dict] = []
+        self.after_sq = 0.0  # [N^2] sum of (F - F_d)^2 after initial contact (see the module docstring)
+        self.after_n = 0
+        self.contact_losses = 0
+        self.first_touch_peak = 0.0  # [N]
+        self._after = False  # between the first contact and the lift-off
+        self._first_touch = False  # between the first contact and the first sweep
+        self._contacted = False
 
     def add(self, t: float, force: float, in_sweep: bool) -> None:
         """One control tick's true contact force [N] at mission time ``t`` [s]."""
         if force > self.max_force:  # (= max(self.max_force, force), cheaper: runs every tick)
             self.max_force = force
+        if self._after:
+            e = force - self.fd
+            self.after_sq += e * e
+            self.after_n += 1
+            if self._first_touch and force > self.first_touch_peak:
+                self.first_touch_peak = force
         if not in_sweep:
             return
         if self.sweep_t0 is None:
@@ -79,13 +100,25 @@ class StrokeStats:
             self.start_peak = ae
 
     def event(self, t: float, name: str, detail: str = "") -> None:
+        """Log an event; the phase events open and close the after-contact window."""
         self.events.append({"t": round(float(t), 4), "event": name, "detail": detail})
+        if name == "settle" and not self._contacted:
+            self._contacted = self._after = self._first_touch = True
+        elif name == "sweep":
+            self._first_touch = False
+        elif name in ("liftoff", "retract", "aborted", "done"):
+            self._after = self._first_touch = False
+        elif name == "approach" and detail.startswith("contact lost"):
+            self.contact_losses += 1
 
     def to_dict(self) -> dict:
         n = max(self.sweep_n, 1)
         return {
             "id": self.id,
             "rms_force_error": math.sqrt(self.sweep_sq / n) if self.sweep_n else None,
+            "rms_force_error_after_contact": math.sqrt(self.after_sq / self.after_n) if self.after_n else None,
+            "first_touch_peak_force": self.first_touch_peak if self._contacted else None,
+            "contact_losses": self.contact_losses,
             "max_abs_force_error": self.max_abs_err if self.sweep_n else None,
             "sweep_start_peak_error": self.start_peak if self.sweep_n else None,
             "mean_force": self.sweep_sum / n if self.sweep_n else None,

@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from control.boom_observer import BoomObserver
 from control.compliance import ComplianceEstimator
 from control.errors import ControlError, InputError, LunarsweepError
 from control.params import MissionParams
@@ -60,7 +61,7 @@ from sim.plant import Plant, PlantConfig
 from sim.sensors import Readings, SensorSuite
 from wbc.controller import SensedState, WholeBodyController
 from wbc.deflection import deflect, deflected_margin_force, deflected_q
-from wbc.kinematics import forward, inverse
+from wbc.kinematics import forward, inverse, pivot_position
 from wbc.params import RobotParams
 from wbc.tasks import BaseHoldTask, Task, TickContext, TipVelocityTask
 
@@ -147,7 +148,10 @@ class MissionRunner:
         controller: str = "wbc",
         wbc_every: int = 1,
         tangential_gains: TangentialGains | None = None,
+        boom_q0=None,
     ) -> None:
+        # boom_q0: the plant's initial servo joints [yaw, pitch, ext] (None: stowed), for single-stroke
+        # trials that start deployed (sim.stroke_trial)
         self.plan = plan
         #: the whole-body QP runs every ``wbc_every`` control ticks (1 = every tick)
         self.wbc_every = max(1, int(wbc_every))
@@ -162,7 +166,8 @@ class MissionRunner:
         self.strokes = {s["id"]: s for s in plan.get("strokes", [])}
         start = scenario.site.start
         self.plant = Plant(
-            self.robot, scenario.panels, self.gravity, self.pert, config or PlantConfig(), base_pose=start
+            self.robot, scenario.panels, self.gravity, self.pert, config or PlantConfig(), base_pose=start,
+            q0=boom_q0,
         )
         self.sensors = SensorSuite(self.plant, self.mission.tangential_rate, seed)
         self.sag = SagModel(self.robot, self.gravity)  # nominal: what the controller assumes
@@ -226,6 +231,12 @@ class MissionRunner:
         self._secondary = [BaseHoldTask(weight=1.0)]
         # the planner's time model (planner.timing) sets the approach and lift-off speeds
         self.tangential_gains = tangential_gains
+        self._deadline = math.inf  # [s] run_stroke's time limit
+        #: friction decoupling settings of the stroke controllers (None: control.shear's defaults)
+        self.shear_gains = None
+        #: bending damping settings of the stroke controllers (None: control.boom_damping's defaults;
+        #: False: no observer and no damping)
+        self.damping_gains = None
         # The release threshold of LIFTOFF/RETRACT sits at least 5 sigma of the force noise above
         # zero: at 0.1 F_d = 0.1 N (F_d = 1 N, sigma = 0.05 N) a single noisy sample resets the
         # "released" count and the lift-off never ends (it aborts after 1.5 m).
@@ -289,6 +300,9 @@ class MissionRunner:
         if tilt > p.config.tilt_tipped and not self.tipped:
             self.tipped = True
             self._event("tipped", f"base tilt {math.degrees(tilt):.1f} deg")
+            raise MissionAbort
+        if t > self._deadline:
+            self._event("time_limit", "the stroke was still running at its time limit: cut off")
             raise MissionAbort
         return r
 
@@ -612,11 +626,19 @@ class MissionRunner:
             self._event("abandon", "the boom met an obstacle on its way to the stroke")
             self.executed_strokes.append(entry)
             return
+        rb = self.ctrl_robot
+        base = self.readings.base
+        boom = BoomObserver(pivot_position(base, rb), float(base[2]), rb.yaw_stiffness, rb.pitch_stiffness,
+                            rb.linear_density, rb.tip_mass, self.gravity, dt=self.dt,
+                            vision_noise=rb.vision_noise)
+        boom.start(self.t, self.readings.q, self.sag.delta(float(base[2]), self.readings.q))
         ctrl = StrokeController(
-            stroke, self.mission, self.phase_config, gains=self.tangential_gains, t0=self.t
+            stroke, self.mission, self.phase_config, gains=self.tangential_gains, t0=self.t,
+            shear_gains=self.shear_gains, boom=boom if self.damping_gains is not False else None,
+            damping_gains=self.damping_gains or None, pad_stiffness=rb.pad_stiffness,
         )
         ctx = _StrokeCtx(frame)
-        ctx.shear_gain = ctrl.shear.gains.max_loop_gain  # (see control.shear)
+        ctx.shear_gains = ctrl.shear.gains  # (see control.shear)
         ctx.coupling = None
         (tx, ty, tz), (lx, ly, lz) = frame.t.tolist(), frame.l.tolist()
         ctx.task = TipVelocityTask(frame.n, frame.t)
@@ -643,6 +665,8 @@ class MissionRunner:
                 r.tip_time if r.tip is not None else None,
                 shear=shear,
                 coupling=ctx.coupling,
+                q=r.q,
+                wrist=wf,
             )
             for ev in ctrl.events[n_ev:]:
                 self._event(ev["to"].lower(), ev["reason"])
@@ -741,7 +765,8 @@ class MissionRunner:
                 rb = self.ctrl_robot
                 ky, kp, kpad = rb.yaw_stiffness, rb.pitch_stiffness, rb.pad_stiffness
                 ctx.stiffness = NormalStiffness(ky, kp, ctx.frame.n, kpad)
-                ctx.shear_map = ShearCoupling(ky, kp, ctx.frame.R_WT, kpad, getattr(ctx, "shear_gain", 1.0))
+                sg = ctx.shear_gains
+                ctx.shear_map = ShearCoupling(ky, kp, ctx.frame.R_WT, kpad, sg.max_loop_gain, sg.max_coupling)
             base_yaw = float(self.readings.base[2])
             ctx.jac, q_act = self.sag.effective_jacobian(
                 base_yaw, self.readings.q, max(force, 0.0) * ctx.frame.n
@@ -773,6 +798,20 @@ class MissionRunner:
             vn=float(v_task[0]) * scale,
         )
         return scale
+
+    def run_stroke(self, entry: dict, first: bool = True, time_limit: float = math.inf) -> StrokeStats:
+        """Run one plan stroke from where the boom is now (move, align, approach, settle, sweep, lift-off);
+        no drive, no stow. A stroke still running after ``time_limit`` [s] is cut off (event
+        ``time_limit``). Returns its statistics."""
+        self._deadline = self.t + time_limit
+        try:
+            self._stroke(entry, first)
+        except MissionAbort:
+            pass
+        finally:
+            self._deadline = math.inf
+        stats, self.cur = self.cur, None
+        return stats
 
     # ------------------------------------------------------------------ mission
     def run(self) -> None:
@@ -860,6 +899,7 @@ class MissionRunner:
             "plan_sha256": self.plan.get("_sha256", ""),
             "strokes": [s.to_dict() for s in self.stats],
             "rms_force_error": math.sqrt(self.sweep_sq / self.sweep_n) if self.sweep_n else None,
+            "rms_force_error_after_contact": _pooled_after_contact(self.stats),
             "max_force": self.max_force,
             "coverage_planned": self.planned_coverage(),
             "coverage_achieved": self.raster.total(),
@@ -941,6 +981,12 @@ class _StrokeCtx:
         self.stiffness = None  # control.stiffness.NormalStiffness of the stroke (MissionRunner._jac)
         self.shear_map = None  # control.shear.ShearCoupling of the stroke
         self.guard_tick = -(10**9)
+
+
+def _pooled_after_contact(stats: list[StrokeStats]) -> float | None:
+    """The mission's RMS force error after initial contact: every stroke's after-contact ticks pooled."""
+    n = sum(s.after_n for s in stats)
+    return math.sqrt(sum(s.after_sq for s in stats) / n) if n else None
 
 
 def plan_sha256(plan: dict) -> str:
