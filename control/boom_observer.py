@@ -154,6 +154,8 @@ class BoomObserver:
         self.delta = [float(delta[0]), float(delta[1])]
         self.rate = [0.0, 0.0]
         self._hist.clear()
+        # at rest in the air: the springs carry gravity (and whatever the given deflection holds)
+        self._tau = (self.k[0] * self.delta[0], self.k[1] * self.delta[1])
 
     def predict(self, t: float, q, force=None) -> None:
         """One control tick: encoders ``q`` [rad, rad, m] and the face's force on the pad ``force``

@@ -58,6 +58,8 @@ from control.phases import (  # (the members as constants: see control.phases)
 )
 from control.boom_damping import BoomDamping, DampingGains
 from control.boom_observer import BoomObserver
+from control.extension_push import ExtensionPush, ExtensionPushGains
+from control.soft_contact import SoftContact
 from control.stick import StickCompensation, StickGains
 from control.shear import ShearCompensation, ShearGains
 from control.stroke import Stroke
@@ -96,6 +98,8 @@ class StrokeController:
         damping_gains: DampingGains | None = None,
         pad_stiffness: float = 800.0,
         stick_gains: StickGains | None = None,
+        push_gains: ExtensionPushGains | None = None,
+        soft: SoftContact | None = None,
     ) -> None:
         if not (math.isfinite(hold_glide) and hold_glide >= 0):
             raise ControlError(f"hold_glide must be finite and >= 0 [s], got {hold_glide!r}")
@@ -113,6 +117,12 @@ class StrokeController:
         self.boom = boom
         self.damping = BoomDamping(damping_gains)
         self.stick = StickCompensation(self.dt, stroke.speed, pad_stiffness, stick_gains)
+        self.push = ExtensionPush(self.dt, pad_stiffness, push_gains)
+        self.soft = soft or SoftContact()
+        self._push_tl = (0.0, 0.0)  # [m/s] the extension push's in-plane part this tick
+        self._tip_height: float | None = None  # [m] the latest vision estimate's height above the face
+        self._v_touch = self.config.approach_speed  # [m/s] the approach speed in use
+        self.pad_stiffness = float(pad_stiffness)
         self._v_ff = 0.0  # [m/s] the shear feedforward in the last command's v_n
         self._phase = self.machine.phase
         self._travel = 0.0  # [m] normal travel since the phase began, + toward the face
@@ -217,7 +227,8 @@ class StrokeController:
         if tip is not None and tip_time is not None and tip_time != self._tip_time:
             # a new vision frame (the same estimate is handed in every tick until the next one)
             self._tip_time = tip_time
-            s, lateral, _height = self.stroke.coordinates(tip)
+            s, lateral, height = self.stroke.coordinates(tip)
+            self._tip_height = float(height)
             self.tangential.observe(float(s), float(lateral), float(tip_time))
             if boom is not None:
                 boom.correct(tip, tip_time)
@@ -236,7 +247,7 @@ class StrokeController:
         v_n = v_t = v_l = 0.0
         self._v_ff = 0.0
         if phase == APPROACH:
-            v_n = cfg.approach_speed
+            v_n = self._approach_speed(k_eq)
             v_t, v_l = self.tangential.approach_command(t)
         elif phase in (SETTLE, SWEEP):
             if mon.fresh:
@@ -248,10 +259,27 @@ class StrokeController:
                 v_n = self.admittance.update(mon.value, k_eq, self.stroke.force)
                 self._v_ff = self.shear.update(shear, coupling) + v_bend
                 v_n += self._v_ff
+                if boom is not None and boom.t is not None and (
+                    phase == SWEEP or self._soft(k_eq)
+                ):
+                    ux, uy, uz = boom.axis()
+                    fr = self.frame
+                    c_u = -(ux * fr.n[0] + uy * fr.n[1] + uz * fr.n[2])
+                    e_rate = self.push.update(self.stroke.force - mon.value, c_u)
+                    if e_rate:
+                        push = (c_u * e_rate, e_rate * (ux * fr.t[0] + uy * fr.t[1] + uz * fr.t[2]),
+                                e_rate * (ux * fr.l[0] + uy * fr.l[1] + uz * fr.l[2]))
+                        v_n += push[0]
+                        self._v_ff += push[0]
+                        self._push_tl = push[1:]
             else:  # a single missing sample (shorter than stale_after): keep the last velocity
                 v_n = self.admittance.velocity
             if phase == SWEEP:
                 v_t, v_l = self.tangential.update(t)
+            elif boom is not None and boom.t is not None and self._soft(k_eq):
+                v_t, v_l = self._settle_hold()
+            v_t, v_l = v_t + self._push_tl[0], v_l + self._push_tl[1]
+            self._push_tl = (0.0, 0.0)
         elif phase == HOLD and self.tangential.running:
             # gliding through a short dropout (see hold_glide): tangential motion only
             if t - self.machine.entered <= self.hold_glide:
@@ -302,7 +330,33 @@ class StrokeController:
             raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
         eta = self.mission.damping_ratio
         p_fast = self.mission.natural_frequency * (max(eta, 1.0) + math.sqrt(max(eta * eta - 1.0, 0.0)))
-        return min(self.config.approach_speed, p_fast * e0 / k_eq)
+        return min(self._v_touch, p_fast * e0 / k_eq)
+
+    def _soft(self, k_eq: float | None) -> bool:
+        """The boom is soft along the normal here: ``G = C_nn k_ee = k_ee / k_eq − 1`` above
+        :attr:`SoftContact.loop_gain` (see :mod:`control.soft_contact`)."""
+        return k_eq is not None and k_eq > 0 and self.pad_stiffness / k_eq - 1.0 > self.soft.loop_gain
+
+    def _approach_speed(self, k_eq: float) -> float:
+        """The approach speed [m/s]: ``approach_speed``, or :attr:`SoftContact.touch_speed` for the last
+        :attr:`SoftContact.touch_distance` before the face (the latest vision estimate) where soft."""
+        v = self.config.approach_speed
+        h = self._tip_height
+        if self.soft.enabled and h is not None and h < self.soft.touch_distance and self._soft(k_eq):
+            v = min(v, self.soft.touch_speed)
+        self._v_touch = v
+        return v
+
+    def _settle_hold(self) -> tuple[float, float]:
+        """In-plane hold of the pad on the stroke's (re)start point while settling, from the observer's
+        pad position (:attr:`SoftContact.hold_gain`)."""
+        if not self.soft.enabled:
+            return 0.0, 0.0
+        s, lat, _h = self.stroke.coordinates(self.boom.tip())
+        s0 = self.tangential.resume_point
+        cap = 2.0 * self.stroke.speed
+        k = self.soft.hold_gain
+        return min(max(-k * (s - s0), -cap), cap), min(max(-k * lat, -cap), cap)
 
     def _close_sweep(self, t: float) -> None:
         """Pause the tangential reference and close the current sweep segment."""
@@ -321,6 +375,7 @@ class StrokeController:
         self._travel = 0.0
         if phase not in (Phase.SETTLE, Phase.SWEEP):
             self.shear.reset()  # out of contact (or force unknown): the next contact starts afresh
+            self.push.reset()
         if phase == Phase.SETTLE:  # from rest (after a HOLD); from APPROACH see _contact_speed
             self.admittance.reset(0.0)
         elif phase == Phase.SWEEP:

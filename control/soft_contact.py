@@ -1,0 +1,54 @@
+r"""Where the boom is soft along the face normal: a gentle first touch and a pad held in place while settling.
+
+Soft means the boom's share of the normal compliance is large against the pad's, ``G = C_nn k_ee =
+k_ee / k_eq − 1`` above :attr:`SoftContact.loop_gain` (10: ``k_eq`` below about 73 N/m with the default
+pad; a 5-10 m boom at 30-60° pitch on a vertical face has ``G`` of 25-160). There the normal force is
+held by the boom's bending spring, which the pitch servo winds only slowly (its acceleration limit is its
+torque reserve over the boom's inertia), and the first touch is dominated by the tip's own dynamics:
+
+* **touch speed**: the impact of the tip's mass on the pad (about 2 N at 20 mm/s on a 9 m boom) pushes
+  the soft boom away along its bending direction, nearly freely; the pad left the face before the servo
+  had wound the spring (9 m, 45-50°: 1-9 contact losses per stroke). The last ``touch_distance`` before
+  the face, by the latest vision estimate (5 mm noise: 3 cm is six of it), is covered at ``touch_speed``
+  (5 mm/s: about 4.5 s more per stroke on those configurations only);
+* **settle hold**: while settling, the normal push, mostly extension on such a boom, slides the pad along
+  the face (13 cm at 9 m and 45°, over the face's top edge at the start of a downward stroke: contact
+  lost); the servos hold the pad on its start point in the face plane from the observer's pad position
+  (:class:`control.boom_observer.BoomObserver`) with the gain ``hold_gain``, capped at twice the stroke
+  speed. On stiff configurations the same hold only wound a stuck pad's spring (the normal force crept
+  from 1 to 1.8 N over 16 s at 5 m, 0°), so it is not applied there.
+
+The fast extension channel (:mod:`control.extension_push`) also acts while settling only where soft.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from control.errors import ControlError
+
+
+@dataclass(frozen=True)
+class SoftContact:
+    """Settings of the soft-configuration contact handling (see the module docstring).
+
+    Attributes:
+        enabled: slow touch and settle hold where soft.
+        loop_gain: soft where ``k_ee / k_eq − 1`` exceeds this [1].
+        touch_speed: approach speed over the last ``touch_distance`` [m/s].
+        touch_distance: [m] (by the latest vision estimate of the pad's height above the face).
+        hold_gain: in-plane position hold gain while settling [1/s].
+    """
+
+    enabled: bool = True
+    loop_gain: float = 10.0
+    touch_speed: float = 0.005
+    touch_distance: float = 0.03
+    hold_gain: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("loop_gain", "touch_speed", "touch_distance", "hold_gain"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ControlError(f"soft contact {name} must be finite and > 0, got {v!r}")
