@@ -35,10 +35,10 @@ from pathlib import Path
 import numpy as np
 from shapely.geometry import Polygon
 
+from control.params import MissionParams
 from planner.scenario import rover_footprint
 from sim.stroke_trial import DIRECTIONS, Cell, cell_plan, cell_reachable, run_cell
 from wbc.params import RobotParams
-from control.params import MissionParams
 
 GRAVITY = 1.62
 FULL = {
@@ -61,7 +61,8 @@ def rms_target(force: float, extension: float) -> float:
 
 
 def producible(cell: Cell, robot: RobotParams) -> bool:
-    """The planner's reach model accepts every point, the face is above ground, its footprint off the rover's."""
+    """The planner's reach model accepts every point, the face is above ground, its footprint clear of the
+    rover's."""
     ok, _ = cell_reachable(cell, robot, GRAVITY)
     if not ok:
         return False
@@ -154,7 +155,9 @@ def heat_map(results: list[dict], path: Path) -> None:
                     z[pitches.index(c["pitch"]), exts.index(c["extension"])] = np.inf if v is None else v
                     if r["contact_losses"] or r["outcome"] != "done":
                         ax.plot(exts.index(c["extension"]), pitches.index(c["pitch"]), "kx", ms=6)
-            im = ax.imshow(np.minimum(z, 1.0), origin="lower", aspect="auto", vmin=0.0, vmax=0.3, cmap="viridis")
+            im = ax.imshow(
+                np.minimum(z, 1.0), origin="lower", aspect="auto", vmin=0.0, vmax=0.3, cmap="viridis"
+            )
             ax.set_xticks(range(len(exts)), [f"{e:g}" for e in exts], fontsize=7)
             ax.set_yticks(range(len(pitches)), [f"{p:g}" for p in pitches], fontsize=7)
             ax.set_title(f"{d}, tilt {t:g} deg", fontsize=9)
@@ -182,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
         for k, r in enumerate(pool.imap_unordered(_run, cells, chunksize=1)):
             results.append(r)
             if (k + 1) % 10 == 0:
-                print(f"  {k + 1}/{len(cells)} cells, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+                elapsed = time.perf_counter() - t0
+                print(f"  {k + 1}/{len(cells)} cells, {elapsed:.0f} s", file=sys.stderr, flush=True)
     key = lambda r: tuple(str(r["cell"][k]) for k in ("force", "stiffness_scale", "direction", "tilt"))  # noqa: E731
     results.sort(key=lambda r: (key(r), r["cell"]["extension"], r["cell"]["pitch"]))
     wall = time.perf_counter() - t0

@@ -46,7 +46,7 @@ class ExtensionPushGains:
     bandwidth: float = 10.0
     highpass: float = 1.0
     max_speed: float = 0.1
-    min_axis: float = 0.2
+    min_axis: float = 0.5
 
     def __post_init__(self) -> None:
         for name in ("bandwidth", "highpass", "max_speed", "min_axis"):

@@ -10,10 +10,12 @@ torque reserve over the boom's inertia), and the first touch is dominated by the
   the soft boom away along its bending direction, nearly freely; the pad left the face before the servo
   had wound the spring (9 m, 45-50°: 1-9 contact losses per stroke). The last ``touch_distance`` before
   the face, by the latest vision estimate (5 mm noise: 3 cm is six of it), is covered at ``touch_speed``
-  (5 mm/s: about 4.5 s more per stroke on those configurations only);
+  (5 mm/s), and once the pad is felt the speed ramps back up (``wind_ramp``);
 * **settle hold**: while settling, the normal push, mostly extension on such a boom, slides the pad along
   the face (13 cm at 9 m and 45°, over the face's top edge at the start of a downward stroke: contact
-  lost); the servos hold the pad on its start point in the face plane from the observer's pad position
+  lost); the servos take back a drift *backward* of the start point (and sideways; a drift forward is
+  where the sweep will start: pulling it back reversed the pad's friction, and the next sweep start had
+  to wind twice as far, 4.5 s stuck on the VSAT strip) from the observer's pad position
   (:class:`control.boom_observer.BoomObserver`) with the gain ``hold_gain``, capped at twice the stroke
   speed. On stiff configurations the same hold only wound a stuck pad's spring (the normal force crept
   from 1 to 1.8 N over 16 s at 5 m, 0°), so it is not applied there.
@@ -39,6 +41,13 @@ class SoftContact:
         touch_speed: approach speed over the last ``touch_distance`` [m/s].
         touch_distance: [m] (by the latest vision estimate of the pad's height above the face).
         hold_gain: in-plane position hold gain while settling [1/s].
+        touch_mode: the slow touch only where the boom's free bending mode is also below this [rad/s]
+            (a 5-10 m boom: 1-2 rad/s): the separation after an impact lasts about half its period (the
+            tilted row's 3.2-3.7 m boom, 3.1 rad/s and ``G`` 16-32, never lost contact at 20 mm/s).
+        wind_ramp: after the pad is first felt on the face (the release threshold), the approach speed
+            ramps back from ``touch_speed`` to the approach speed over this long [s]: on the soft boom
+            the force needs centimetres of wind-up to reach the contact threshold (8 cm at 9 m, 57°:
+            16 s at 5 mm/s), and once the impact has died out that can go faster.
     """
 
     enabled: bool = True
@@ -46,9 +55,11 @@ class SoftContact:
     touch_speed: float = 0.005
     touch_distance: float = 0.03
     hold_gain: float = 2.0
+    wind_ramp: float = 2.0
+    touch_mode: float = 2.5
 
     def __post_init__(self) -> None:
-        for name in ("loop_gain", "touch_speed", "touch_distance", "hold_gain"):
+        for name in ("loop_gain", "touch_speed", "touch_distance", "hold_gain", "wind_ramp", "touch_mode"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ControlError(f"soft contact {name} must be finite and > 0, got {v!r}")

@@ -16,7 +16,8 @@ becomes a pure rotation.
 
 Only while stuck: with the pad sliding the bending also answers the normal force itself (its share
 ``C_nn`` of the compliance, which ``k_eq`` already models), and cancelling that is a positive loop of
-gain ``G = C_nn k_ee`` (13-95 on the long booms). Stuck, the pinned tip's bending does not follow the
+gain ``G = C_nn k_ee`` (13-95 on the long booms; even where ``G <= 1``, on the benchtop's short boom,
+it doubled the sweep's RMS, 0.064 -> 0.096-0.25 N). Stuck, the pinned tip's bending does not follow the
 normal force, and ``β = min(1, loop_gain / G)`` keeps the correction small where the boom is soft along
 the normal (high pitch at a vertical face, where the push is not the error that counts; measured: a full
 ``β`` there raised the RMS at 5 m, 45° from 0.09 to 0.20 N).
@@ -45,6 +46,10 @@ class StickGains:
         hysteresis: sliding again above ``hysteresis`` times the threshold [1].
         filter_time: low-pass time constant of the pad speed [s].
         loop_gain: ``β = min(1, loop_gain / G)`` with ``G = C_nn k_ee`` [1].
+        min_compliance: off where the boom's compliance along the stroke ``C_tt`` is below this [m/N]:
+            there the wind-up is under a millimetre (the benchtop's 0.3-1 m boom, 0.0003 m/N) and the
+            correction only passes the observer's rate noise to a stiff contact (RMS 0.064 -> 0.094 N,
+            peaks of 3.3 N at 2 N).
     """
 
     enabled: bool = True
@@ -53,9 +58,10 @@ class StickGains:
     hysteresis: float = 1.5
     filter_time: float = 0.03
     loop_gain: float = 6.0
+    min_compliance: float = 0.0025
 
     def __post_init__(self) -> None:
-        for name in ("speed_fraction", "min_speed", "filter_time", "loop_gain"):
+        for name in ("speed_fraction", "min_speed", "filter_time", "loop_gain", "min_compliance"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ControlError(f"stick compensation {name} must be finite and > 0, got {v!r}")
@@ -86,12 +92,13 @@ class StickCompensation:
         self.speed = 0.0  # [m/s] low-passed in-plane pad speed
         self.stuck = True
 
-    def update(self, boom: BoomObserver, normal, k_eq: float) -> float:
+    def update(self, boom: BoomObserver, normal, tangent, k_eq: float) -> float:
         """This tick's feedforward [m/s], ``0`` while the pad slides.
 
         Args:
             boom: the observer (updated this tick).
             normal: the face's outward normal (3,).
+            tangent: the stroke tangent (3,).
             k_eq: the task-space normal stiffness the admittance is scheduled on [N/m].
         """
         g = self.gains
@@ -104,10 +111,16 @@ class StickCompensation:
             self.stuck = False
         elif not self.stuck and self.speed < self.threshold:
             self.stuck = True
-        if not (g.enabled and self.stuck):
+        if not g.enabled:
             return 0.0
-        loop = max(self.k_pad / k_eq - 1.0, 0.0)  # G = C_nn k_ee
-        beta = min(1.0, g.loop_gain / loop) if loop > 0 else 1.0
         (a0, a1, a2), (b0, b1, b2) = boom.jacobian()
+        loop = max(self.k_pad / k_eq - 1.0, 0.0)  # G = C_nn k_ee
+        if not self.stuck:
+            return 0.0
+        tx, ty, tz = tangent
+        ga, gb = a0 * tx + a1 * ty + a2 * tz, b0 * tx + b1 * ty + b2 * tz
+        if ga * ga / boom.k[0] + gb * gb / boom.k[1] < g.min_compliance:  # C_tt
+            return 0.0
+        beta = min(1.0, g.loop_gain / loop) if loop > 0 else 1.0
         ry, rp = boom.rate
         return beta * ((ry * a0 + rp * b0) * nx + (ry * a1 + rp * b1) * ny + (ry * a2 + rp * b2) * nz)

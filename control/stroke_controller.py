@@ -42,8 +42,11 @@ import math
 import numpy as np
 
 from control.admittance import NormalAdmittance
+from control.boom_damping import BoomDamping, DampingGains
+from control.boom_observer import BoomObserver
 from control.command import TaskCommand
 from control.errors import ControlError
+from control.extension_push import ExtensionPush, ExtensionPushGains
 from control.params import MissionParams
 from control.phases import (  # (the members as constants: see control.phases)
     APPROACH,
@@ -56,15 +59,11 @@ from control.phases import (  # (the members as constants: see control.phases)
     Phase,
     PhaseConfig,
 )
-from control.boom_damping import BoomDamping, DampingGains
-from control.boom_observer import BoomObserver
-from control.extension_push import ExtensionPush, ExtensionPushGains
+from control.shear import ShearCompensation, ShearGains
 from control.soft_contact import SoftContact
 from control.stick import StickCompensation, StickGains
-from control.shear import ShearCompensation, ShearGains
 from control.stroke import Stroke
 from control.tangential import TangentialGains, TangentialLoop
-
 
 
 class StrokeController:
@@ -122,6 +121,7 @@ class StrokeController:
         self._push_tl = (0.0, 0.0)  # [m/s] the extension push's in-plane part this tick
         self._tip_height: float | None = None  # [m] the latest vision estimate's height above the face
         self._v_touch = self.config.approach_speed  # [m/s] the approach speed in use
+        self._felt: float | None = None  # [s] when the pad was first felt on the face in this approach
         self.pad_stiffness = float(pad_stiffness)
         self._v_ff = 0.0  # [m/s] the shear feedforward in the last command's v_n
         self._phase = self.machine.phase
@@ -247,7 +247,7 @@ class StrokeController:
         v_n = v_t = v_l = 0.0
         self._v_ff = 0.0
         if phase == APPROACH:
-            v_n = self._approach_speed(k_eq)
+            v_n = self._approach_speed(t, k_eq)
             v_t, v_l = self.tangential.approach_command(t)
         elif phase in (SETTLE, SWEEP):
             if mon.fresh:
@@ -255,7 +255,7 @@ class StrokeController:
                     raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
                 v_bend = 0.0
                 if boom is not None and boom.t is not None and phase == SWEEP:
-                    v_bend = self.stick.update(boom, self.frame.n, k_eq)
+                    v_bend = self.stick.update(boom, self.frame.n, self.frame.t, k_eq)
                 v_n = self.admittance.update(mon.value, k_eq, self.stroke.force)
                 self._v_ff = self.shear.update(shear, coupling) + v_bend
                 v_n += self._v_ff
@@ -337,15 +337,28 @@ class StrokeController:
         :attr:`SoftContact.loop_gain` (see :mod:`control.soft_contact`)."""
         return k_eq is not None and k_eq > 0 and self.pad_stiffness / k_eq - 1.0 > self.soft.loop_gain
 
-    def _approach_speed(self, k_eq: float) -> float:
+    def _approach_speed(self, t: float, k_eq: float) -> float:
         """The approach speed [m/s]: ``approach_speed``, or :attr:`SoftContact.touch_speed` for the last
         :attr:`SoftContact.touch_distance` before the face (the latest vision estimate) where soft."""
-        v = self.config.approach_speed
+        cfg, soft = self.config, self.soft
+        v = cfg.approach_speed
+        f = self.machine.monitor.value
+        if self._felt is None and f is not None and f > cfg.release_fraction * self.stroke.force:
+            self._felt = t  # touched: once the impact has died out the boom winds up faster again
         h = self._tip_height
-        if self.soft.enabled and h is not None and h < self.soft.touch_distance and self._soft(k_eq):
-            v = min(v, self.soft.touch_speed)
+        near = h is not None and h < soft.touch_distance
+        if soft.enabled and near and self._soft(k_eq) and self._slow_boom():
+            ramp = 0.0 if self._felt is None else min(max((t - self._felt) / soft.wind_ramp, 0.0), 1.0)
+            v = min(v, soft.touch_speed + ramp * (v - soft.touch_speed))
         self._v_touch = v
         return v
+
+    def _slow_boom(self) -> bool:
+        """The boom's free pitch bending mode is below :attr:`SoftContact.touch_mode` (a long boom)."""
+        if self.boom is None or self.boom.t is None:
+            return False
+        k, inertia = self.boom.k[1], self.boom.inertia()[1]
+        return math.sqrt(k / inertia) < self.soft.touch_mode
 
     def _settle_hold(self) -> tuple[float, float]:
         """In-plane hold of the pad on the stroke's (re)start point while settling, from the observer's
@@ -356,7 +369,9 @@ class StrokeController:
         s0 = self.tangential.resume_point
         cap = 2.0 * self.stroke.speed
         k = self.soft.hold_gain
-        return min(max(-k * (s - s0), -cap), cap), min(max(-k * lat, -cap), cap)
+        # only a drift backward is taken back: one forward is where the sweep will start (never pull the
+        # pad back against its friction, which would have to reverse at the sweep start)
+        return min(max(-k * min(s - s0, 0.0), -cap), cap), min(max(-k * lat, -cap), cap)
 
     def _close_sweep(self, t: float) -> None:
         """Pause the tangential reference and close the current sweep segment."""
@@ -376,6 +391,8 @@ class StrokeController:
         if phase not in (Phase.SETTLE, Phase.SWEEP):
             self.shear.reset()  # out of contact (or force unknown): the next contact starts afresh
             self.push.reset()
+        if phase == Phase.APPROACH:
+            self._felt = None
         if phase == Phase.SETTLE:  # from rest (after a HOLD); from APPROACH see _contact_speed
             self.admittance.reset(0.0)
         elif phase == Phase.SWEEP:

@@ -116,7 +116,9 @@ class StrokeStats:
         return {
             "id": self.id,
             "rms_force_error": math.sqrt(self.sweep_sq / n) if self.sweep_n else None,
-            "rms_force_error_after_contact": math.sqrt(self.after_sq / self.after_n) if self.after_n else None,
+            "rms_force_error_after_contact": (
+                math.sqrt(self.after_sq / self.after_n) if self.after_n else None
+            ),
             "first_touch_peak_force": self.first_touch_peak if self._contacted else None,
             "contact_losses": self.contact_losses,
             "max_abs_force_error": self.max_abs_err if self.sweep_n else None,

@@ -86,7 +86,9 @@ def _panel(cell: Cell, robot: RobotParams, length: float) -> tuple[Panel, np.nda
     return panel, start, end
 
 
-def cell_points(cell: Cell, robot: RobotParams, length: float = STROKE_LENGTH) -> tuple[np.ndarray, np.ndarray]:
+def cell_points(
+    cell: Cell, robot: RobotParams, length: float = STROKE_LENGTH
+) -> tuple[np.ndarray, np.ndarray]:
     """``(points (REACH_SAMPLES, 3), normal (3,))`` along the cell's stroke."""
     panel, start, end = _panel(cell, robot, length)
     s = np.linspace(0.0, 1.0, REACH_SAMPLES)[:, None]
