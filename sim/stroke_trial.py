@@ -160,7 +160,7 @@ def cell_runner(
     dust_friction_scale: float = 1.0,
 ) -> tuple[MissionRunner, dict]:
     """``(runner, stroke entry)``: the mission runner of the cell with the boom deployed at the stroke's
-    standoff (servos where the controller's nominal sag model aims them); ``dust_friction_scale``
+    standoff (the plant's own sag: see below); ``dust_friction_scale``
     multiplies the plant's pad friction (a diagnosis: the share of the error friction causes)."""
     robot = robot or RobotParams()
     mission = mission or MissionParams()
@@ -173,7 +173,14 @@ def cell_runner(
     entry = plan["strokes"][0]
     standoff = np.asarray(entry["start"]) + timing.APPROACH_STANDOFF * scenario.panels[0].normal
     q_rigid = np.clip(inverse(np.zeros(3), standoff, robot), robot.joint_lower, robot.joint_upper)
-    q_servo = SagModel(robot, gravity).servo_for(0.0, q_rigid)
+    # the servos where the plant's own springs put the pad at the standoff (a deploy with the nominal
+    # aim would hang the pad 0.2 m lower on a boom half as stiff as assumed, into the face at high
+    # pitch: that is the deploy's business, not the force control's); the controller still starts
+    # from its nominal model and identifies the compliance in its in-air look
+    plant_robot = robot.replace(
+        pitch_stiffness=robot.pitch_stiffness * scale, yaw_stiffness=robot.yaw_stiffness * scale
+    )
+    q_servo = SagModel(plant_robot, gravity).servo_for(0.0, q_rigid)
     runner = MissionRunner(plan, scenario, seed=seed, perturbation=pert, wbc_every=wbc_every, boom_q0=q_servo)
     return runner, entry
 
