@@ -30,6 +30,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from control.envelope import ForceEnvelope
+from control.errors import ControlError
 from wbc.kinematics import alignment_angle, inverse
 from wbc.params import RobotParams
 from wbc.stability import stability_margin
@@ -46,13 +48,20 @@ ALIGN = 32  #: boom axis too far from the face's inward normal
 STABILITY = 64  #: stability margin too small at the mission force
 STABILITY_FREE = 128  #: stability margin too small with no contact force
 SERVO = 256  #: the servos holding the deflected boom on the point (pressing) would leave the limits
+FORCE = 512  #: force control not proven there (control.envelope, the map measured for this robot)
 
 #: room the servos keep inside the yaw and pitch limits while pressing [rad]: the admittance and the
 #: approach move the boom along the face normal, and the controller's limit bounds slow it near a limit
 SERVO_RESERVE = 0.05
 
 #: the bits in the order used to explain failures
-ALL_BITS = (EXT_MAX, EXT_MIN, PITCH_MAX, PITCH_MIN, YAW, ALIGN, STABILITY, STABILITY_FREE, SERVO)
+ALL_BITS = (EXT_MAX, EXT_MIN, PITCH_MAX, PITCH_MIN, YAW, ALIGN, STABILITY, STABILITY_FREE, SERVO, FORCE)
+#: the stroke directions of control.envelope each stroke axis may produce (a slope stroke runs up or down)
+FORCE_DIRECTIONS = {
+    "slope": ("up", "down"),
+    "horizontal": ("horizontal",),
+    None: ("up", "down", "horizontal"),
+}
 
 
 def servo_joints(robot: RobotParams, gravity: float, qyaw, pitch, ext, fx, fy, fz):
@@ -76,6 +85,19 @@ def servo_joints(robot: RobotParams, gravity: float, qyaw, pitch, ext, fx, fy, f
     return qyaw - tau_y / robot.yaw_stiffness, pitch - tau_p / robot.pitch_stiffness
 
 
+_ENVELOPE: list = []
+
+
+def _default_envelope() -> ForceEnvelope | None:
+    """The packaged envelope, read once (``None`` when the map file is missing)."""
+    if not _ENVELOPE:
+        try:
+            _ENVELOPE.append(ForceEnvelope.load())
+        except ControlError:  # a missing or unreadable map: no envelope (the planner plans as before)
+            _ENVELOPE.append(None)
+    return _ENVELOPE[0]
+
+
 class ReachModel:
     """Vectorised point reachability for one robot, gravity and contact force.
 
@@ -86,8 +108,22 @@ class ReachModel:
         safety: distance kept inside every bound.
     """
 
-    def __init__(self, robot: RobotParams, gravity: float, force: float, safety: float = SAFETY):
+    def __init__(
+        self,
+        robot: RobotParams,
+        gravity: float,
+        force: float,
+        safety: float = SAFETY,
+        envelope: ForceEnvelope | None | str = "default",
+        stroke_axis: str | None = None,
+    ):
         self.robot = robot
+        # the controller's force envelope (control.envelope), where it speaks for this robot and gravity;
+        # stroke_axis (the mission's) says which stroke directions a point may be swept in (None: all)
+        if isinstance(envelope, str):
+            envelope = _default_envelope()
+        self.envelope = envelope if envelope is not None and envelope.applies(robot, gravity) else None
+        self.force_directions = FORCE_DIRECTIONS[stroke_axis]
         self.gravity = float(gravity)
         self.force = float(force)
         self.safety = float(safety)
@@ -176,6 +212,7 @@ class ReachModel:
         with np.errstate(divide="ignore", invalid="ignore"):
             pitch = np.arctan2(rz, np.sqrt(horiz2))
             code |= self._servo_bits(qyaw, pitch, ext, fx, fy, fz)
+        code |= self._force_bits(ext, pitch, nz)
         code = code.astype(np.int32)
         if with_margin:
             return code, margin
@@ -188,6 +225,28 @@ class ReachModel:
         bad = (ys > hi[0]) | (ys < lo[0]) | (ps > hi[1]) | (ps < lo[1])
         bad |= (ext > self.upper[2]) | (ext < self.lower[2])
         return np.where(bad, SERVO, 0)
+
+    def _force_bits(self, ext, pitch, nz):
+        """:data:`FORCE` where the envelope does not prove force control for every stroke direction."""
+        if self.envelope is None:
+            return 0
+        tilt = np.arccos(np.clip(nz, -1.0, 1.0))
+        ok = np.ones(np.shape(ext), dtype=bool)
+        for d in self.force_directions:
+            ok &= self.envelope.proven(ext, pitch, tilt, d, self.force)
+        return np.where(ok, 0, FORCE)
+
+    def force_text(self, bases: np.ndarray, points: np.ndarray, normals: np.ndarray) -> str:
+        """The reason text of :data:`FORCE` for these stances and points: where (median extension and pitch
+        of the points it flags), e.g. "force control not proven at 5.1 m and 8 deg pitch"."""
+        bases, points = np.asarray(bases, dtype=float), np.asarray(points, dtype=float)
+        code = self.check(bases, points, normals)
+        q = self.joints(np.broadcast_to(bases, np.broadcast_shapes(bases.shape, points.shape)), points)
+        hit = (np.broadcast_to(code, q.shape[:-1]) & FORCE) != 0
+        if not hit.any():
+            return "force control not proven (control/envelope.py)"
+        ext, pitch = np.median(q[..., 2][hit]), np.degrees(np.median(q[..., 1][hit]))
+        return f"force control not proven at {ext:.1f} m and {pitch:.0f} deg pitch"
 
     def check_reference(
         self, base: np.ndarray, points: np.ndarray, normals: np.ndarray, with_margin: bool = False
@@ -219,6 +278,7 @@ class ReachModel:
         nbx, nby = c * nx + s * ny, -s * nx + c * ny
         f = self.force
         code |= self._servo_bits(q[..., 0], q[..., 1], q[..., 2], f * nbx, f * nby, f * nz).astype(np.int32)
+        code |= np.asarray(self._force_bits(q[..., 2], q[..., 1], nz), dtype=np.int32)
         if with_margin:
             return code, m
         return code

@@ -32,6 +32,7 @@ from planner.reach import (
     ALL_BITS,
     EXT_MAX,
     EXT_MIN,
+    FORCE,
     PITCH_MAX,
     PITCH_MIN,
     SERVO,
@@ -64,6 +65,7 @@ def _bit_text(bit: int, scenario: Scenario) -> str:
         STABILITY_FREE: f"stability margin below {r.stability_margin:g} m under the boom's own weight",
         SERVO: "joint limits once the boom's sag and the contact force deflect it (the servos would have to "
         "go past a limit to press there)",
+        FORCE: "force control not proven there (control/envelope.py)",
     }[bit]
 
 
@@ -227,7 +229,10 @@ def _reason(scenario, model, checker, all_poses, cands, usable, undrivable, free
         return "reachable only at isolated points, too short for a stroke"
     total = c.shape[1]
     main = [b for b in top if counts[b] >= 0.25 * total][:2] or top[:1]
-    text = " or ".join(_bit_text(b, scenario) for b in main)
+    text = " or ".join(
+        model.force_text(all_poses[cands][pool][:, None, :], pts[None], normal) if b == FORCE
+        else _bit_text(b, scenario) for b in main
+    )
     if not use.any():
         blocked = []
         for j in cands[:50]:

@@ -131,6 +131,12 @@ class StrokeStats:
         }
 
 
+def pooled_after_contact(stats: list[StrokeStats]) -> float | None:
+    """The mission's RMS force error after initial contact [N]: every stroke's after-contact ticks pooled."""
+    n = sum(s.after_n for s in stats)
+    return math.sqrt(sum(s.after_sq for s in stats) / n) if n else None
+
+
 class CoverageRaster:
     """Boolean raster of every face, marked with the pad's square footprint."""
 

@@ -54,7 +54,7 @@ from control.tangential import TangentialGains
 from planner import timing
 from planner.boompath import boom_waypoints
 from planner.coverage import coverage_areas
-from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
+from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats, pooled_after_contact
 from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, inverse_jacobian
 from sim.perturb import PlantPerturbation
 from sim.plant import Plant, PlantConfig
@@ -899,7 +899,7 @@ class MissionRunner:
             "plan_sha256": self.plan.get("_sha256", ""),
             "strokes": [s.to_dict() for s in self.stats],
             "rms_force_error": math.sqrt(self.sweep_sq / self.sweep_n) if self.sweep_n else None,
-            "rms_force_error_after_contact": _pooled_after_contact(self.stats),
+            "rms_force_error_after_contact": pooled_after_contact(self.stats),
             "max_force": self.max_force,
             "coverage_planned": self.planned_coverage(),
             "coverage_achieved": self.raster.total(),
@@ -981,12 +981,6 @@ class _StrokeCtx:
         self.stiffness = None  # control.stiffness.NormalStiffness of the stroke (MissionRunner._jac)
         self.shear_map = None  # control.shear.ShearCoupling of the stroke
         self.guard_tick = -(10**9)
-
-
-def _pooled_after_contact(stats: list[StrokeStats]) -> float | None:
-    """The mission's RMS force error after initial contact: every stroke's after-contact ticks pooled."""
-    n = sum(s.after_n for s in stats)
-    return math.sqrt(sum(s.after_sq for s in stats) / n) if n else None
 
 
 def plan_sha256(plan: dict) -> str:

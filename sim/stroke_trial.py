@@ -103,7 +103,9 @@ def cell_reachable(
     face above the ground. Returns ``(ok, bits)`` with the reach model's failure bits OR-ed."""
     panel, _, _ = _panel(cell, robot, length)
     pts, normal = cell_points(cell, robot, length)
-    code = ReachModel(robot, gravity, cell.force).check(np.zeros(3), pts, np.broadcast_to(normal, pts.shape))
+    # the geometry only (no force envelope: the map is what measures it)
+    model = ReachModel(robot, gravity, cell.force, envelope=None)
+    code = model.check(np.zeros(3), pts, np.broadcast_to(normal, pts.shape))
     bits = int(np.bitwise_or.reduce(code))
     above = bool(np.all(panel.corners[:, 2] >= 0.0))
     return bits == 0 and above, bits
@@ -206,7 +208,9 @@ def run_cell(
     """
     runner, entry = cell_runner(cell, robot, mission, seed=seed, wbc_every=wbc_every, length=length)
     t0 = runner.t
-    d = runner.run_stroke(entry, first=True, time_limit=TIME_LIMIT).to_dict()
+    stats = runner.run_stroke(entry, first=True, time_limit=TIME_LIMIT)
+    d = stats.to_dict()
+    dt = runner.dt
     events = d["events"]
     settles = sum(1 for e in events if e["event"] == "settle" and e["detail"].startswith("contact"))
     out = {
@@ -222,6 +226,11 @@ def run_cell(
         "outcome": events[-1]["event"] if events else "none",
         "outcome_detail": events[-1]["detail"] if events else "",
         "sim_seconds": runner.t - t0,
+        # for a stroke of another length (control.envelope): the after-contact window's time and the
+        # integral of (F - F_d)^2 outside the sweep (the settle, holds, re-approaches) [s, N^2 s]
+        "after_seconds": stats.after_n * dt,
+        "sweep_seconds": stats.sweep_n * dt,
+        "settle_energy": max(stats.after_sq - stats.sweep_sq, 0.0) * dt,
         "compliance_applied": runner.metrics(0.0)["boom_compliance"]["applied"],
     }
     if keep_log:

@@ -12,6 +12,7 @@ from control.taskframe import TaskFrame
 
 K_PAD, K_SHEAR = 800.0, 2000.0  # [N/m] pad normal and pre-sliding shear stiffness
 DT = 0.002
+ON = ShearGains(enabled=True)  # the compensation is off by default (control.shear.ShearGains.enabled)
 
 
 def _pinned_force(u, a, D, n):
@@ -29,7 +30,7 @@ def _wind_up(pitch, yaw, ext, k_pitch, k_yaw, compensate, seconds=1.0, speed=0.0
     coupling = shear_coupling(J, k_yaw, k_pitch, frame.R_WT, K_PAD, 1e9)
     a = np.zeros(3)
     u = -0.0025 * n  # 2 N of preload
-    comp = ShearCompensation(DT, gains)
+    comp = ShearCompensation(DT, gains or ON)
     forces = []
     for _ in range(int(seconds / DT)):
         f = _pinned_force(u, a, D, n)
@@ -64,7 +65,7 @@ def test_underestimated_compliance_still_removes_part_of_the_drift():
     # compensation with the nominal (stiffer) coupling on the soft plant
     D = J @ np.diag([1 / 100.0, 1 / 100.0]) @ J.T
     n = frame.n
-    u, comp, forces = -0.0025 * n, ShearCompensation(DT), []
+    u, comp, forces = -0.0025 * n, ShearCompensation(DT, ON), []
     for _ in range(500):
         f = _pinned_force(u, np.zeros(3), D, n)
         forces.append(f @ n)
@@ -97,7 +98,7 @@ def test_coupling_matches_the_task_compliance_and_the_loop_gain_switch():
 
 
 def test_constant_or_missing_shear_gives_no_feedforward_and_noise_is_filtered():
-    comp = ShearCompensation(DT)
+    comp = ShearCompensation(DT, ON)
     c = (2e-3, -1e-3)
     assert comp.update((0.7, -0.2), c) == 0.0  # the first reading starts the filter: no step
     assert all(comp.update((0.7, -0.2), c) == 0.0 for _ in range(100))
@@ -105,7 +106,7 @@ def test_constant_or_missing_shear_gives_no_feedforward_and_noise_is_filtered():
     assert ShearCompensation(DT, ShearGains(enabled=False)).update((5.0, 5.0), c) == 0.0
     # white shear noise (0.05 N): the servo offset it causes is the filtered noise, ~sqrt(dt/2tau) of raw
     rng = np.random.default_rng(0)
-    comp = ShearCompensation(DT)
+    comp = ShearCompensation(DT, ON)
     comp.update((0.0, 0.0), c)
     offset = np.cumsum([comp.update(tuple(rng.normal(0.0, 0.05, 2)), c) * DT for _ in range(5000)])
     raw = 0.05 * math.hypot(*c)
