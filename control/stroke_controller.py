@@ -65,6 +65,9 @@ from control.stick import StickCompensation, StickGains
 from control.stroke import Stroke
 from control.tangential import TangentialGains, TangentialLoop
 
+#: the pad counts as felt on the face during an approach above this force (or the release level, if lower) [N]
+FELT_FORCE = 0.25
+
 
 class StrokeController:
     """Contact controller of one stroke.
@@ -218,7 +221,11 @@ class StrokeController:
             if not t > self._t:
                 raise ControlError(f"step time must increase: got {t} after {self._t}")
             v_n_prev = self._achieved_n if self._achieved_n is not None else self._v_n_cmd
-            self._travel += v_n_prev * (t - self._t)
+            # an approach that already feels the face is winding a soft boom up, not searching for the
+            # face: its travel does not count toward "no contact after max_approach_travel" (at 9.6 m
+            # and 10 N the 3 N contact threshold needs 0.6 m of wind-up against 5 N/m)
+            if not (self.machine.phase == APPROACH and self._felt is not None):
+                self._travel += v_n_prev * (t - self._t)
         self._t = t
         self._achieved_n = None
         boom = self.boom
@@ -343,7 +350,8 @@ class StrokeController:
         cfg, soft = self.config, self.soft
         v = cfg.approach_speed
         f = self.machine.monitor.value
-        if self._felt is None and f is not None and f > cfg.release_fraction * self.stroke.force:
+        felt = min(cfg.release_fraction * self.stroke.force, FELT_FORCE)
+        if self._felt is None and f is not None and f > felt:
             self._felt = t  # touched: once the impact has died out the boom winds up faster again
         h = self._tip_height
         near = h is not None and h < soft.touch_distance

@@ -232,6 +232,8 @@ class MissionRunner:
         # the planner's time model (planner.timing) sets the approach and lift-off speeds
         self.tangential_gains = tangential_gains
         self._deadline = math.inf  # [s] run_stroke's time limit
+        #: called with the runner after every control tick (diagnosis scripts record the plant there)
+        self.tick_probe: Callable[[MissionRunner], None] | None = None
         #: friction decoupling settings of the stroke controllers (None: control.shear's defaults)
         self.shear_gains = None
         #: bending damping settings of the stroke controllers (None: control.boom_damping's defaults;
@@ -304,6 +306,8 @@ class MissionRunner:
         if t > self._deadline:
             self._event("time_limit", "the stroke was still running at its time limit: cut off")
             raise MissionAbort
+        if self.tick_probe is not None:
+            self.tick_probe(self)
         return r
 
     def _mark_coverage(self, p: Plant) -> None:
