@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 from shapely.geometry import Polygon
 
+from control.envelope import DEFAULT_MAP, build_map, cell_proven
 from control.params import MissionParams
 from planner.scenario import rover_footprint
 from sim.stroke_trial import DIRECTIONS, Cell, cell_plan, cell_reachable, run_cell
@@ -174,9 +175,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="a few cells of each kind (a few minutes)")
     ap.add_argument("--workers", type=int, default=2, help="worker processes, e.g. --workers 2")
     ap.add_argument("--out", default="out/envelope", help="output directory, e.g. --out /tmp/env")
+    ap.add_argument("--write-model", action="store_true",
+                    help=f"also write the planner's map {DEFAULT_MAP.name} into control/ from these cells")
+    ap.add_argument("--from-json", metavar="FILE", default=None,
+                    help="summarise an earlier run instead, e.g. --from-json out/envelope/envelope.json")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.from_json:
+        try:
+            doc = json.loads(Path(args.from_json).read_text())
+            results = doc["cells"]
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"{args.from_json}: not an envelope.json ({exc})", file=sys.stderr)
+            return 2
+        return report(results, out, doc.get("wall_seconds", 0.0), args.write_model, doc.get("quick", False))
     cells = cells_to_run(args.quick)
     print(f"force_envelope: {len(cells)} producible cells, {args.workers} workers", file=sys.stderr)
     t0 = time.perf_counter()
@@ -190,9 +203,16 @@ def main(argv: list[str] | None = None) -> int:
     key = lambda r: tuple(str(r["cell"][k]) for k in ("force", "stiffness_scale", "direction", "tilt"))  # noqa: E731
     results.sort(key=lambda r: (key(r), r["cell"]["extension"], r["cell"]["pitch"]))
     wall = time.perf_counter() - t0
+    return report(results, out, wall, args.write_model, args.quick)
+
+
+def report(results: list[dict], out: Path, wall: float, write_model: bool, quick: bool) -> int:
+    """Write envelope.json and the heat map, print the summary (and write the planner's map)."""
+    for r in results:
+        r.update(judge(r))
     doc = {
         "format": "lunarsweep.force_envelope/1",
-        "quick": args.quick,
+        "quick": quick,
         "robot": RobotParams().to_scenario(),
         "mission": MissionParams().to_scenario(),
         "gravity": GRAVITY,
@@ -211,6 +231,12 @@ def main(argv: list[str] | None = None) -> int:
     rms = [r["rms_after_contact"] if r["rms_after_contact"] is not None else math.inf for r in results]
     losses = sum(r["contact_losses"] for r in results)
     print(f"cells failing a target: {len(failing)} of {len(results)}; wall {wall:.0f} s")
+    held = [r for r in results if cell_proven(r)]
+    print(f"cells where force control holds (finished, no loss, first-touch peak, sweep RMS): {len(held)}")
+    if write_model:
+        model = build_map(results, RobotParams().to_scenario(), GRAVITY, None, MissionParams().sweep_speed)
+        DEFAULT_MAP.write_text(json.dumps(model, indent=None, separators=(",", ":")) + "\n")
+        print(f"wrote {DEFAULT_MAP}")
     print(f"force_envelope cells={len(results)} losses={losses} worst_rms={max(rms):.3f}")
     return 0
 

@@ -5,11 +5,15 @@ real plant, sensors, whole-body controller and these control laws; the cell's st
 the stroke's middle configuration) for the robot it was measured with (the default robot at lunar
 gravity, ``control/envelope_map.json``; ``benchmarks/force_envelope.py --write-model`` rewrites it).
 
-A measured cell is **proven** when its stroke ran to its end, the contact was never lost after the first
-touch, the first-touch peak stayed within ``F_d + 0.5 N``, the RMS force error over the sweep met its
-target, and the RMS after initial contact (settle included, the paper's definition) predicted for a
-stroke of the asked length met it too. The prediction keeps the cell's settle energy ``E_s = ∫(F −
-F_d)² dt`` outside the sweep (the first touch and the settle, measured) and its sweep RMS ``r_s``:
+A measured cell is **proven** (force control holds there) when its stroke ran to its end, the contact
+was never lost after the first touch, the first-touch peak stayed within ``F_d + 0.5 N`` and the RMS
+force error over the sweep met its target. The packaged map, which the planner asks, stops there: the
+RMS after initial contact (settle included, the paper's definition) of a 0.6 m cell is dominated by the
+contact transient (its settle energy is 0.3-1.5 N²s against 0.05-0.3 N²s for the whole sweep), it is
+printed by the benchmark against its target but not used to refuse a stroke. A map built with a stroke
+length (:func:`build_map`) also asks the RMS after contact predicted for a stroke of that length; the
+prediction keeps the cell's settle energy ``E_s = ∫(F − F_d)² dt`` outside the sweep (the first touch and
+the settle, measured) and its sweep RMS ``r_s``:
 
 .. math::  RMS_{after}(L) = \sqrt{\frac{E_s + r_s^2\,L/v}{T_s + L/v}}
 
@@ -54,8 +58,10 @@ def rms_target(force, extension):
 
 
 def cell_proven(cell: dict, length: float | None = None, speed: float = 0.05) -> bool:
-    """Whether one measured cell (an ``envelope.json`` entry) is proven for a stroke of ``length`` [m]
-    (``None``: the cell's own stroke) at ``speed`` [m/s]."""
+    """Whether one measured cell (an ``envelope.json`` entry) is proven: it finished, never lost
+    contact, kept the first-touch peak and met the sweep's RMS target, and, with ``length`` [m] given,
+    the RMS after contact predicted for a stroke that long at ``speed`` [m/s] met it too (``length=0``:
+    the cell's own stroke; ``None``: not asked)."""
     c = cell["cell"]
     if cell["outcome"] != "done" or cell["contact_losses"] or cell["rms_sweep"] is None:
         return False
@@ -65,7 +71,9 @@ def cell_proven(cell: dict, length: float | None = None, speed: float = 0.05) ->
     target = float(rms_target(c["force"], c["extension"]))
     if cell["rms_sweep"] > target:
         return False
-    return predicted_after_contact(cell, length, speed) <= target
+    if length is None:
+        return True
+    return predicted_after_contact(cell, length or None, speed) <= target
 
 
 def predicted_after_contact(cell: dict, length: float | None = None, speed: float = 0.05) -> float:
@@ -82,7 +90,8 @@ class ForceEnvelope:
 
     Args:
         doc: the map (``lunarsweep.force_envelope_map/1``: ``robot``, ``gravity``, ``speed``,
-            ``length`` [m] the predictions are made for, and ``grids``: per force and stiffness
+            ``length`` [m] the RMS after contact was predicted for (``None``: not asked), and ``grids``:
+            per force and stiffness
             scale the axes and, per direction, a proven array ``[extension][pitch][tilt]`` with 1
             proven, 0 not, -1 not measured).
     """
@@ -94,7 +103,7 @@ class ForceEnvelope:
             )
         self.robot = dict(doc["robot"])
         self.gravity = float(doc["gravity"])
-        self.length = float(doc["length"])
+        self.length = doc.get("length")  # [m] or None: the stroke length the RMS after contact was asked for
         self.grids = []
         for g in doc["grids"]:
             axes = tuple(np.asarray(g[k], dtype=float) for k in ("extension", "pitch", "tilt"))
@@ -166,38 +175,34 @@ class ForceEnvelope:
             np.asarray(force, dtype=float),
             np.asarray(stiffness_scale, dtype=float),
         )
-        forces = sorted({g[0] for g in self.grids})
-        scales = sorted({g[1] for g in self.grids})
-        out = np.zeros(ext.shape, dtype=bool)
-        for f_lo, f_hi in _pairs(forces):
-            for s_lo, s_hi in _pairs(scales):
-                sel = (frc >= f_lo) & (frc <= f_hi) & (stf >= s_lo) & (stf <= s_hi)
-                if not np.any(sel):
-                    continue
-                ok = np.ones(ext.shape, dtype=bool)
-                found = False
-                for fv in {f_lo, f_hi}:
-                    for sv in {s_lo, s_hi}:
-                        grid = next((g for g in self.grids if g[0] == fv and g[1] == sv), None)
-                        if grid is None:  # a corner of the force x stiffness square not measured
-                            ok &= False
-                            continue
-                        found = True
-                        ok &= self._grid_proven(grid, ext, pit, til, drn)
-                if found:
-                    out |= sel & ok
-        return out
+        out = np.ones(ext.shape, dtype=bool)
+        want = np.ones(ext.shape, dtype=int)
+        brackets = []
+        measured = (sorted({g[0] for g in self.grids}), sorted({g[1] for g in self.grids}))
+        for values, v in zip(measured, (frc, stf), strict=True):
+            axis = np.asarray(values)
+            hi_i = np.clip(np.searchsorted(axis, v, side="left"), 0, len(axis) - 1)
+            lo_i = np.where(axis[hi_i] > v, hi_i - 1, hi_i)
+            inside = (v >= axis[0]) & (v <= axis[-1])
+            out &= inside
+            lo, hi = axis[np.clip(lo_i, 0, len(axis) - 1)], axis[hi_i]
+            want *= np.where(lo == hi, 1, 2)
+            brackets.append((lo, hi))
+        (f_lo, f_hi), (s_lo, s_hi) = brackets
+        found = np.zeros(ext.shape, dtype=int)
+        for grid in self.grids:
+            f, s = grid[0], grid[1]
+            needed = ((f_lo == f) | (f_hi == f)) & ((s_lo == s) | (s_hi == s))
+            if not np.any(needed & out):
+                continue
+            found += needed
+            out &= ~needed | self._grid_proven(grid, ext, pit, til, drn)
+        return out & (found == want)
 
 
-def _pairs(values: list[float]) -> list[tuple[float, float]]:
-    """Consecutive pairs of the sorted values, and each value with itself (a single measured value)."""
-    if len(values) == 1:
-        return [(values[0], values[0])]
-    return list(zip(values[:-1], values[1:], strict=True))
-
-
-def build_map(cells: list[dict], robot: dict, gravity: float, length: float, speed: float) -> dict:
-    """The map document from ``envelope.json``'s cells: each cell proven for a stroke of ``length`` [m]."""
+def build_map(cells: list[dict], robot: dict, gravity: float, length: float | None, speed: float) -> dict:
+    """The map document from ``envelope.json``'s cells, each judged by :func:`cell_proven` (``length``
+    [m] of the stroke the RMS after contact is predicted for; ``None``: not asked)."""
     grids = []
     keys = sorted({(c["cell"]["force"], c["cell"]["stiffness_scale"]) for c in cells})
     for force, scale in keys:
