@@ -45,7 +45,7 @@ GRAVITY = 1.62
 FULL = {
     "extension": (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 9.6),
     "pitch": (-30, -20, -10, -5, 0, 5, 10, 15, 20, 25, 30, 40, 50, 60),
-    "tilt": (0, 30, 60, 90),
+    "tilt": (15, 30, 60, 90),  # a horizontal face (0) is beyond the default wrist's 60 deg from every pitch
 }
 COARSE = {"extension": (2.0, 5.0, 8.0, 9.6), "pitch": (-10, 10, 25, 50), "tilt": (60, 90)}
 QUICK = {"extension": (2.0, 5.0, 9.0), "pitch": (0, 10, 45), "tilt": (90,)}
@@ -82,9 +82,11 @@ def grid(axes: dict, force: float, scale: float) -> list[Cell]:
     ]
 
 
-def cells_to_run(quick: bool) -> list[Cell]:
+def cells_to_run(quick: bool, tilts: tuple | None = None) -> list[Cell]:
     robot = RobotParams()
     full, coarse = (QUICK, QUICK_COARSE) if quick else (FULL, COARSE)
+    if tilts:
+        full, coarse = {**full, "tilt": tilts}, {**coarse, "tilt": tilts}
     cells = grid(full, 2.0, 1.0)
     for force, scale in VARIANTS:
         cells += grid(coarse, force, scale)
@@ -177,20 +179,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="out/envelope", help="output directory, e.g. --out /tmp/env")
     ap.add_argument("--write-model", action="store_true",
                     help=f"also write the planner's map {DEFAULT_MAP.name} into control/ from these cells")
-    ap.add_argument("--from-json", metavar="FILE", default=None,
-                    help="summarise an earlier run instead, e.g. --from-json out/envelope/envelope.json")
+    ap.add_argument("--from-json", metavar="FILE", nargs="+", default=None,
+                    help="summarise earlier runs (cells merged), e.g. --from-json out/a.json out/b.json")
+    ap.add_argument("--tilt", type=float, nargs="+", default=None,
+                    help="only these face tilts [deg] (a partial map to merge), e.g. --tilt 15")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.from_json:
-        try:
-            doc = json.loads(Path(args.from_json).read_text())
-            results = doc["cells"]
-        except (OSError, ValueError, KeyError) as exc:
-            print(f"{args.from_json}: not an envelope.json ({exc})", file=sys.stderr)
-            return 2
-        return report(results, out, doc.get("wall_seconds", 0.0), args.write_model, doc.get("quick", False))
-    cells = cells_to_run(args.quick)
+        results, wall, quick = [], 0.0, False
+        for f in args.from_json:
+            try:
+                doc = json.loads(Path(f).read_text())
+                results += doc["cells"]
+            except (OSError, ValueError, KeyError) as exc:
+                print(f"{f}: not an envelope.json ({exc})", file=sys.stderr)
+                return 2
+            wall += float(doc.get("wall_seconds", 0.0))
+            quick |= bool(doc.get("quick", False))
+        return report(results, out, wall, args.write_model, quick)
+    cells = cells_to_run(args.quick, tuple(args.tilt) if args.tilt else None)
     print(f"force_envelope: {len(cells)} producible cells, {args.workers} workers", file=sys.stderr)
     t0 = time.perf_counter()
     results = []

@@ -1,9 +1,11 @@
 """Print the acceptance figures of the simulated whole missions in ``tests/mission/``.
 
-Runs the same plans and simulations as the tests (``tests/mission/test_missions.py::_run``: WBC every
-5th tick, seed 0) and prints, per mission: reach per stroke, RMS force error and sweep-start peak
-error per stroke [N], achieved coverage, mission time against the plan's estimate, peak force [N],
-smallest wheel load [N] and how each stroke ended. About a minute on 2 cores.
+Runs the same plans and simulations as the tests (``tests/mission/test_missions.py::_run`` and
+``tests/mission/test_tall_face.py``: WBC every 5th tick, seed 0) and prints, per mission: reach per
+stroke, RMS force error over the sweep and after initial contact (the paper's definition, settle
+included) and sweep-start peak error per stroke [N], contact losses, achieved coverage, mission time
+against the plan's estimate, peak force [N], smallest wheel load [N] and how each stroke ended. About
+a minute and a half on 2 cores.
 
 With ``--robust`` it also runs the robustness cases of the tests (``ROBUST``: the plant's boom, or
 boom and pad, stiffnesses x0.5 / x1.5 of what the controller assumes; 100 ms force dropouts) and
@@ -21,16 +23,33 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "mission"
 
 import test_missions as tm  # noqa: E402
 
+from planner.plan import plan_scenario  # noqa: E402
+from planner.scenario import load_scenario  # noqa: E402
+from sim.runner import simulate_plan  # noqa: E402
+
+TALL_FACE = Path(__file__).resolve().parents[1] / "tests" / "mission" / "scenarios" / "tall_face.yaml"
+
+
+def _tall_face():
+    """The tall-face mission of tests/mission/test_tall_face.py (same plan and settings)."""
+    sc = load_scenario(TALL_FACE)
+    plan = plan_scenario(sc, seed=0)
+    return sc, plan, simulate_plan(plan, sc, seed=0, wbc_every=tm.WBC_EVERY), None
+
+
 if __name__ == "__main__":
     worst = 0.0
-    for name in tm.SCENARIOS:
-        sc, plan, m, _ = tm._run(name)
+    for name in [*tm.SCENARIOS, "tall_face"]:
+        sc, plan, m, _ = _tall_face() if name == "tall_face" else tm._run(name)
         # an aborted stroke has no sweep, hence no force error (None): printed as nan
         rms = [float("nan") if s["rms_force_error"] is None else s["rms_force_error"] for s in m["strokes"]]
         worst = max([worst, *(v for v in rms if v == v)])
+        after = [s["rms_force_error_after_contact"] or float("nan") for s in m["strokes"]]
         print(
             f"{name:14s} reach_m={[round(s['q_start'][2], 2) for s in plan['strokes']]} "
             f"rms_N={[round(v, 3) for v in rms]} "
+            f"after_contact_N={[round(a, 3) for a in after]} "
+            f"losses={[s['contact_losses'] for s in m['strokes']]} "
             f"peak_N={[round(s['sweep_start_peak_error'] or float('nan'), 2) for s in m['strokes']]} "
             f"coverage={m['coverage_achieved']:.3f} "
             f"time={100 * (m['mission_time'] / m['mission_time_planned'] - 1):+.1f}% "
