@@ -16,8 +16,11 @@ of the encoders). Everything on the right is measured or known, so the predictio
 the control rate; the vision frames (10 Hz, delayed) correct the slow drift of the model errors: the
 pad position predicted at each frame's *capture* time (a short history is kept) is compared with the
 frame, the difference is projected on the two bending directions and a fraction of it corrects the
-deflections, their rates and a torque bias per axis (a constant torque the model misses: a spring or a
-weight off; without it the model's spring pulls every correction back).
+deflections and their rates. A constant model error (a spring off) is only partly taken out: the
+model's spring pulls the corrections back (a 15 % stiffness error leaves two thirds of its sag error;
+the compliance identification of the in-air looks is what fixes the stiffness). A torque-bias state
+that learnt it from the frames was tried: it rang the observer's slow mode in contact and on the
+approach (9-9.6 m: 5-17 contact losses per stroke).
 
 Why (issue 12): on a 5-10 m boom the first bending mode (0.9-2 rad/s) is below the admittance's
 ``ω_n`` and the vision loop's reach; a stick-slip or a sweep ramp sets it ringing with 5 % damping,
@@ -32,12 +35,11 @@ from collections import deque
 
 from control.errors import ControlError
 
-#: vision corrections per frame, of the deflection, its rate and the torque bias [1], [1/s], [1], for a
-#: frame whose angular
+#: vision corrections per frame, of the deflection and its rate [1], [1/s], for a frame whose angular
 #: noise (vision noise over the extension) is at most CORRECTION_NOISE; a noisier frame (a short boom)
 #: gets them scaled by (CORRECTION_NOISE / noise)²: on the 1.2 m boom a 5 mm frame is 4 mrad of angle,
 #: far more than the open-loop prediction's error, and the full gains made the rate estimate noise
-CORRECTION_GAINS = (0.15, 0.3, 0.05)
+CORRECTION_GAINS = (0.15, 0.3)
 CORRECTION_NOISE = 0.5e-3  # [rad]
 #: predictions kept for the delayed vision frames [s]
 HISTORY = 0.5
@@ -90,7 +92,6 @@ class BoomObserver:
         self._f = (0.0, 0.0, 0.0)  # [N] last force reading (held through dropouts)
         self._hist: deque = deque()  # (t, tip x, y, z)
         self._tau = (0.0, 0.0)  # [N·m] the last external torques (contact and gravity)
-        self.bias = [0.0, 0.0]  # [N·m] torque the model misses (a spring or a weight off), from vision
         self.t: float | None = None
 
     @property
@@ -119,9 +120,8 @@ class BoomObserver:
         )
 
     def dynamic_deflection(self) -> tuple[float, float]:
-        """``δ − τ/k`` [rad]: the deflections less their static share for the measured loads (contact,
-        gravity and the estimated bias): the part the boom's inertia holds, ``−(I φ̈ + c δ̇)/k`` (0 at rest,
-        and in slow contact)."""
+        """``δ − τ/k`` [rad]: the deflections less their static share for the measured loads (contact and
+        gravity): the part the boom's inertia holds, ``−(I φ̈ + c δ̇)/k`` (0 at rest, and in slow contact)."""
         return self.delta[0] - self._tau[0] / self.k[0], self.delta[1] - self._tau[1] / self.k[1]
 
     def inertia(self) -> tuple[float, float]:
@@ -188,7 +188,6 @@ class BoomObserver:
         i_y = i_p * ct * ct + 1e-6
         tau_y = jy0 * fx + jy1 * fy + jy2 * fz
         tau_p = jp0 * fx + jp1 * fy + jp2 * fz - self.g * ct * (0.5 * self.rho * e * e + self.m_tip * e)
-        tau_y, tau_p = tau_y + self.bias[0], tau_p + self.bias[1]
         self._tau = (tau_y, tau_p)
         for i, (inertia, tau, acc) in enumerate(((i_y, tau_y, a0), (i_p, tau_p, a1))):
             k = self.k[i]
@@ -225,10 +224,8 @@ class BoomObserver:
         d0, d1 = (bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det
         noise = self.vision_noise / max(self._q[2], 1e-3)  # [rad] of the frame
         w = min(1.0, (CORRECTION_NOISE / noise) ** 2) if noise > 0 else 1.0
-        g1, g2, g3 = (g * w for g in CORRECTION_GAINS)
+        g1, g2 = (g * w for g in CORRECTION_GAINS)
         self.delta[0] += g1 * d0
         self.delta[1] += g1 * d1
         self.rate[0] += g2 * d0
         self.rate[1] += g2 * d1
-        self.bias[0] += g3 * self.k[0] * d0
-        self.bias[1] += g3 * self.k[1] * d1
