@@ -42,8 +42,11 @@ import math
 import numpy as np
 
 from control.admittance import NormalAdmittance
+from control.boom_damping import BoomDamping, DampingGains
+from control.boom_observer import BoomObserver
 from control.command import TaskCommand
 from control.errors import ControlError
+from control.extension_push import ExtensionPush, ExtensionPushGains
 from control.params import MissionParams
 from control.phases import (  # (the members as constants: see control.phases)
     APPROACH,
@@ -57,8 +60,13 @@ from control.phases import (  # (the members as constants: see control.phases)
     PhaseConfig,
 )
 from control.shear import ShearCompensation, ShearGains
+from control.soft_contact import SoftContact
+from control.stick import StickCompensation, StickGains
 from control.stroke import Stroke
 from control.tangential import TangentialGains, TangentialLoop
+
+#: the pad counts as felt on the face during an approach above this force (or the release level, if lower) [N]
+FELT_FORCE = 0.25
 
 
 class StrokeController:
@@ -88,6 +96,12 @@ class StrokeController:
         t0: float | None = None,
         shear_gains: ShearGains | None = None,
         hold_glide: float = 0.2,
+        boom: BoomObserver | None = None,
+        damping_gains: DampingGains | None = None,
+        pad_stiffness: float = 800.0,
+        stick_gains: StickGains | None = None,
+        push_gains: ExtensionPushGains | None = None,
+        soft: SoftContact | None = None,
     ) -> None:
         if not (math.isfinite(hold_glide) and hold_glide >= 0):
             raise ControlError(f"hold_glide must be finite and >= 0 [s], got {hold_glide!r}")
@@ -102,6 +116,16 @@ class StrokeController:
         self.tangential = TangentialLoop(stroke.length, stroke.speed, mission.tangential_rate, gains)
         self.dt = 1.0 / mission.admittance_rate
         self.shear = ShearCompensation(self.dt, shear_gains)
+        self.boom = boom
+        self.damping = BoomDamping(damping_gains)
+        self.stick = StickCompensation(self.dt, stroke.speed, pad_stiffness, stick_gains)
+        self.push = ExtensionPush(self.dt, pad_stiffness, push_gains)
+        self.soft = soft or SoftContact()
+        self._push_tl = (0.0, 0.0)  # [m/s] the extension push's in-plane part this tick
+        self._tip_height: float | None = None  # [m] the latest vision estimate's height above the face
+        self._v_touch = self.config.approach_speed  # [m/s] the approach speed in use
+        self._felt: float | None = None  # [s] when the pad was first felt on the face in this approach
+        self.pad_stiffness = float(pad_stiffness)
         self._v_ff = 0.0  # [m/s] the shear feedforward in the last command's v_n
         self._phase = self.machine.phase
         self._travel = 0.0  # [m] normal travel since the phase began, + toward the face
@@ -170,7 +194,9 @@ class StrokeController:
         tip: np.ndarray | None = None,
         tip_time: float | None = None,
         shear: tuple[float, float] | None = None,
-        coupling: tuple[float, float] | None = None,
+        coupling: tuple[float, ...] | None = None,
+        q: np.ndarray | None = None,
+        wrist: np.ndarray | None = None,
     ) -> TaskCommand:
         """One control tick.
 
@@ -195,14 +221,24 @@ class StrokeController:
             if not t > self._t:
                 raise ControlError(f"step time must increase: got {t} after {self._t}")
             v_n_prev = self._achieved_n if self._achieved_n is not None else self._v_n_cmd
-            self._travel += v_n_prev * (t - self._t)
+            # an approach that already feels the face is winding a soft boom up, not searching for the
+            # face: its travel does not count toward "no contact after max_approach_travel" (at 9.6 m
+            # and 10 N the 3 N contact threshold needs 0.6 m of wind-up against 5 N/m)
+            if not (self.machine.phase == APPROACH and self._felt is not None):
+                self._travel += v_n_prev * (t - self._t)
         self._t = t
         self._achieved_n = None
+        boom = self.boom
+        if boom is not None and q is not None:
+            boom.predict(t, q, wrist)
         if tip is not None and tip_time is not None and tip_time != self._tip_time:
             # a new vision frame (the same estimate is handed in every tick until the next one)
             self._tip_time = tip_time
-            s, lateral, _height = self.stroke.coordinates(tip)
+            s, lateral, height = self.stroke.coordinates(tip)
+            self._tip_height = float(height)
             self.tangential.observe(float(s), float(lateral), float(tip_time))
+            if boom is not None:
+                boom.correct(tip, tip_time)
 
         sweep_done = self.tangential.done(t) if self.machine.phase == SWEEP else None
         before = self.machine.phase
@@ -218,19 +254,39 @@ class StrokeController:
         v_n = v_t = v_l = 0.0
         self._v_ff = 0.0
         if phase == APPROACH:
-            v_n = cfg.approach_speed
+            v_n = self._approach_speed(t, k_eq)
             v_t, v_l = self.tangential.approach_command(t)
         elif phase in (SETTLE, SWEEP):
             if mon.fresh:
                 if not (k_eq is not None and math.isfinite(k_eq) and k_eq > 0):
                     raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
+                v_bend = 0.0
+                if boom is not None and boom.t is not None and phase == SWEEP:
+                    v_bend = self.stick.update(boom, self.frame.n, self.frame.t, k_eq)
                 v_n = self.admittance.update(mon.value, k_eq, self.stroke.force)
-                self._v_ff = self.shear.update(shear, coupling)
+                self._v_ff = self.shear.update(shear, coupling) + v_bend
                 v_n += self._v_ff
+                if boom is not None and boom.t is not None and (
+                    phase == SWEEP or self._soft(k_eq)
+                ):
+                    ux, uy, uz = boom.axis()
+                    fr = self.frame
+                    c_u = -(ux * fr.n[0] + uy * fr.n[1] + uz * fr.n[2])
+                    e_rate = self.push.update(self.stroke.force - mon.value, c_u)
+                    if e_rate:
+                        push = (c_u * e_rate, e_rate * (ux * fr.t[0] + uy * fr.t[1] + uz * fr.t[2]),
+                                e_rate * (ux * fr.l[0] + uy * fr.l[1] + uz * fr.l[2]))
+                        v_n += push[0]
+                        self._v_ff += push[0]
+                        self._push_tl = push[1:]
             else:  # a single missing sample (shorter than stale_after): keep the last velocity
                 v_n = self.admittance.velocity
             if phase == SWEEP:
                 v_t, v_l = self.tangential.update(t)
+            elif boom is not None and boom.t is not None and self._soft(k_eq):
+                v_t, v_l = self._settle_hold()
+            v_t, v_l = v_t + self._push_tl[0], v_l + self._push_tl[1]
+            self._push_tl = (0.0, 0.0)
         elif phase == HOLD and self.tangential.running:
             # gliding through a short dropout (see hold_glide): tangential motion only
             if t - self.machine.entered <= self.hold_glide:
@@ -241,8 +297,30 @@ class StrokeController:
             v_n = -cfg.liftoff_speed
         elif phase == RETRACT:
             v_n = -cfg.retract_speed
+        if boom is not None and boom.t is not None and not self.machine.finished:
+            dn, dt_, dl = self._damping_velocity()
+            v_n, v_t, v_l = v_n + dn, v_t + dt_, v_l + dl
+            if phase in (SETTLE, SWEEP):
+                self._v_ff += dn
         self._v_n_cmd = v_n
         return TaskCommand.of(v_n, v_t, v_l, int(phase))
+
+    def _damping_velocity(self) -> tuple[float, float, float]:
+        """The bending damping's servo offset rates (:mod:`control.boom_damping`) as a task velocity."""
+        boom = self.boom
+        (ky, kp), (iy, ip) = boom.k, boom.inertia()
+        uy, up = self.damping.update(
+            self.dt, boom.dynamic_deflection(), (math.sqrt(ky / iy), math.sqrt(kp / ip))
+        )
+        (a0, a1, a2), (b0, b1, b2) = boom.jacobian()
+        vx, vy, vz = uy * a0 + up * b0, uy * a1 + up * b1, uy * a2 + up * b2
+        f = self.frame
+        n, tt, ll = f.n, f.t, f.l
+        return (
+            -(vx * n[0] + vy * n[1] + vz * n[2]),
+            vx * tt[0] + vy * tt[1] + vz * tt[2],
+            vx * ll[0] + vy * ll[1] + vz * ll[2],
+        )
 
     def _contact_speed(self, k_eq: float) -> float:
         r"""Normal speed the admittance starts from at contact [m/s].
@@ -259,7 +337,49 @@ class StrokeController:
             raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
         eta = self.mission.damping_ratio
         p_fast = self.mission.natural_frequency * (max(eta, 1.0) + math.sqrt(max(eta * eta - 1.0, 0.0)))
-        return min(self.config.approach_speed, p_fast * e0 / k_eq)
+        return min(self._v_touch, p_fast * e0 / k_eq)
+
+    def _soft(self, k_eq: float | None) -> bool:
+        """The boom is soft along the normal here: ``G = C_nn k_ee = k_ee / k_eq − 1`` above
+        :attr:`SoftContact.loop_gain` (see :mod:`control.soft_contact`)."""
+        return k_eq is not None and k_eq > 0 and self.pad_stiffness / k_eq - 1.0 > self.soft.loop_gain
+
+    def _approach_speed(self, t: float, k_eq: float) -> float:
+        """The approach speed [m/s]: ``approach_speed``, or :attr:`SoftContact.touch_speed` for the last
+        :attr:`SoftContact.touch_distance` before the face (the latest vision estimate) where soft."""
+        cfg, soft = self.config, self.soft
+        v = cfg.approach_speed
+        f = self.machine.monitor.value
+        felt = min(cfg.release_fraction * self.stroke.force, FELT_FORCE)
+        if self._felt is None and f is not None and f > felt:
+            self._felt = t  # touched: once the impact has died out the boom winds up faster again
+        h = self._tip_height
+        near = h is not None and h < soft.touch_distance
+        if soft.enabled and near and self._soft(k_eq) and self._slow_boom():
+            ramp = 0.0 if self._felt is None else min(max((t - self._felt) / soft.wind_ramp, 0.0), 1.0)
+            v = min(v, soft.touch_speed + ramp * (v - soft.touch_speed))
+        self._v_touch = v
+        return v
+
+    def _slow_boom(self) -> bool:
+        """The boom's free pitch bending mode is below :attr:`SoftContact.touch_mode` (a long boom)."""
+        if self.boom is None or self.boom.t is None:
+            return False
+        k, inertia = self.boom.k[1], self.boom.inertia()[1]
+        return math.sqrt(k / inertia) < self.soft.touch_mode
+
+    def _settle_hold(self) -> tuple[float, float]:
+        """In-plane hold of the pad on the stroke's (re)start point while settling, from the observer's
+        pad position (:attr:`SoftContact.hold_gain`)."""
+        if not self.soft.enabled:
+            return 0.0, 0.0
+        s, lat, _h = self.stroke.coordinates(self.boom.tip())
+        s0 = self.tangential.resume_point
+        cap = 2.0 * self.stroke.speed
+        k = self.soft.hold_gain
+        # only a drift backward is taken back: one forward is where the sweep will start (never pull the
+        # pad back against its friction, which would have to reverse at the sweep start)
+        return min(max(-k * min(s - s0, 0.0), -cap), cap), min(max(-k * lat, -cap), cap)
 
     def _close_sweep(self, t: float) -> None:
         """Pause the tangential reference and close the current sweep segment."""
@@ -278,6 +398,9 @@ class StrokeController:
         self._travel = 0.0
         if phase not in (Phase.SETTLE, Phase.SWEEP):
             self.shear.reset()  # out of contact (or force unknown): the next contact starts afresh
+            self.push.reset()
+        if phase == Phase.APPROACH:
+            self._felt = None
         if phase == Phase.SETTLE:  # from rest (after a HOLD); from APPROACH see _contact_speed
             self.admittance.reset(0.0)
         elif phase == Phase.SWEEP:

@@ -48,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from control.boom_observer import BoomObserver
 from control.compliance import ComplianceEstimator
 from control.errors import ControlError, InputError, LunarsweepError
 from control.params import MissionParams
@@ -62,7 +63,7 @@ from planner.solids import own_face_tail, site_solids
 from sim import force_guard
 from sim.boom_route import boom_route, stow_route
 from sim.force_guard import PAD_MASS, BumpDetector, ForceZero, bump_threshold, free_the_pad
-from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats
+from sim.metrics import METRICS_FORMAT, CoverageRaster, StrokeStats, pooled_after_contact
 from sim.motion import JointMove, PathFollower, SagModel, boom_jacobian, inverse_jacobian
 from sim.perturb import PlantPerturbation
 from sim.plant import Plant, PlantConfig
@@ -156,7 +157,10 @@ class MissionRunner:
         controller: str = "wbc",
         wbc_every: int = 1,
         tangential_gains: TangentialGains | None = None,
+        boom_q0=None,
     ) -> None:
+        # boom_q0: the plant's initial servo joints [yaw, pitch, ext] (None: stowed), for single-stroke
+        # trials that start deployed (sim.stroke_trial)
         self.plan = plan
         #: the whole-body QP runs every ``wbc_every`` control ticks (1 = every tick)
         self.wbc_every = max(1, int(wbc_every))
@@ -179,7 +183,7 @@ class MissionRunner:
             config or PlantConfig(),
             base_pose=start,
             solids=site_solids(scenario),
-            q0=timing.stow_q(self.robot),
+            q0=timing.stow_q(self.robot) if boom_q0 is None else boom_q0,
         )
         self.sensors = SensorSuite(self.plant, self.mission.tangential_rate, seed)
         self.sag = SagModel(self.robot, self.gravity)  # nominal: what the controller assumes
@@ -259,6 +263,14 @@ class MissionRunner:
         self._secondary = [BaseHoldTask(weight=1.0)]
         # the planner's time model (planner.timing) sets the approach and lift-off speeds
         self.tangential_gains = tangential_gains
+        self._deadline = math.inf  # [s] run_stroke's time limit
+        #: called with the runner after every control tick (diagnosis scripts record the plant there)
+        self.tick_probe: Callable[[MissionRunner], None] | None = None
+        #: friction decoupling settings of the stroke controllers (None: control.shear's defaults)
+        self.shear_gains = None
+        #: bending damping settings of the stroke controllers (None: control.boom_damping's defaults;
+        #: False: no observer and no damping)
+        self.damping_gains = None
         # The release threshold of LIFTOFF/RETRACT sits at least 5 sigma of the force noise above
         # zero: at 0.1 F_d = 0.1 N (F_d = 1 N, sigma = 0.05 N) a single noisy sample resets the
         # "released" count and the lift-off never ends (it aborts after 1.5 m).
@@ -334,6 +346,11 @@ class MissionRunner:
             self.tipped = True
             self._event("tipped", f"base tilt {math.degrees(tilt):.1f} deg")
             raise MissionAbort("the rover tipped over")
+        if t > self._deadline:
+            self._event("time_limit", "the stroke was still running at its time limit: cut off")
+            raise MissionAbort("the stroke's time limit")
+        if self.tick_probe is not None:
+            self.tick_probe(self)
         return r
 
     def step_boom(self, phase: str, qdot) -> Readings:
@@ -700,11 +717,19 @@ class MissionRunner:
             self._event("abandon", "the boom met an obstacle on its way to the stroke")
             self._end_stroke(entry)
             return
+        rb = self.ctrl_robot
+        base = self.readings.base
+        boom = BoomObserver(pivot_position(base, rb), float(base[2]), rb.yaw_stiffness, rb.pitch_stiffness,
+                            rb.linear_density, rb.tip_mass, self.gravity, dt=self.dt,
+                            vision_noise=rb.vision_noise)
+        boom.start(self.t, self.readings.q, self.sag.delta(float(base[2]), self.readings.q))
         ctrl = StrokeController(
-            stroke, self.mission, self.phase_config, gains=self.tangential_gains, t0=self.t
+            stroke, self.mission, self.phase_config, gains=self.tangential_gains, t0=self.t,
+            shear_gains=self.shear_gains, boom=boom if self.damping_gains is not False else None,
+            damping_gains=self.damping_gains or None, pad_stiffness=rb.pad_stiffness,
         )
         ctx = _StrokeCtx(frame)
-        ctx.shear_gain = ctrl.shear.gains.max_loop_gain  # (see control.shear)
+        ctx.shear_gains = ctrl.shear.gains  # (see control.shear)
         ctx.coupling = None
         (tx, ty, tz), (lx, ly, lz) = frame.t.tolist(), frame.l.tolist()
         ctx.task = TipVelocityTask(frame.n, frame.t)
@@ -731,6 +756,8 @@ class MissionRunner:
                 r.tip_time if r.tip is not None else None,
                 shear=shear,
                 coupling=ctx.coupling,
+                q=r.q,
+                wrist=wf,
             )
             for ev in ctrl.events[n_ev:]:
                 self._event(ev["to"].lower(), ev["reason"])
@@ -853,7 +880,8 @@ class MissionRunner:
                 rb = self.ctrl_robot
                 ky, kp, kpad = rb.yaw_stiffness, rb.pitch_stiffness, rb.pad_stiffness
                 ctx.stiffness = NormalStiffness(ky, kp, ctx.frame.n, kpad)
-                ctx.shear_map = ShearCoupling(ky, kp, ctx.frame.R_WT, kpad, getattr(ctx, "shear_gain", 1.0))
+                sg = ctx.shear_gains
+                ctx.shear_map = ShearCoupling(ky, kp, ctx.frame.R_WT, kpad, sg.max_loop_gain, sg.max_coupling)
             base_yaw = float(self.readings.base[2])
             ctx.jac, q_act = self.sag.effective_jacobian(
                 base_yaw, self.readings.q, max(force, 0.0) * ctx.frame.n
@@ -885,6 +913,20 @@ class MissionRunner:
             vn=float(v_task[0]) * scale,
         )
         return scale
+
+    def run_stroke(self, entry: dict, first: bool = True, time_limit: float = math.inf) -> StrokeStats:
+        """Run one plan stroke from where the boom is now (move, align, approach, settle, sweep, lift-off);
+        no drive, no stow. A stroke still running after ``time_limit`` [s] is cut off (event
+        ``time_limit``). Returns its statistics."""
+        self._deadline = self.t + time_limit
+        try:
+            self._stroke(entry, first)
+        except MissionAbort:
+            pass
+        finally:
+            self._deadline = math.inf
+        stats, self.cur = self.cur, None
+        return stats
 
     # ------------------------------------------------------------------ mission
     def run(self) -> None:
@@ -993,6 +1035,7 @@ class MissionRunner:
             "plan_sha256": self.plan.get("_sha256", ""),
             "strokes": [s.to_dict() for s in self.stats],
             "rms_force_error": math.sqrt(self.sweep_sq / self.sweep_n) if self.sweep_n else None,
+            "rms_force_error_after_contact": pooled_after_contact(self.stats),
             "max_force": self.max_force,
             "coverage_planned": self.planned_coverage(),
             "coverage_achieved": self.raster.total(),
