@@ -18,7 +18,6 @@ from planner.field import Scenario
 from planner.reachtable import ReachTable
 from wbc.kinematics import inverse
 
-
 #: faces whose ground lines lie within this of each other [m] count as one row when ordering strokes
 ROW_LINE = 1.0
 

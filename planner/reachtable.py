@@ -205,7 +205,7 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
                 blk["up"][0].append(retry[rows])
                 blk["up"][1].append(sol)
 
-            def cat(key):
+            def cat(key, blk=blk):
                 rows, sol = blk[key]
                 return ((np.concatenate(rows), np.concatenate(sol)) if rows
                         else (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)))

@@ -300,7 +300,7 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
         # circumscribe: half the yaw step between samples and half the pitch step of each column
         half_psi = 0.5 * np.abs(np.diff(psi, axis=1)).max(axis=1, initial=0.0)  # (C,)
 
-        def column(t0, t1, n_t, radius, scale=True):
+        def column(t0, t1, n_t, radius, scale=True, psi=psi, half_psi=half_psi):
             ts = t0[..., None] + np.linspace(0.0, 1.0, n_t) * (t1 - t0)[..., None]  # (C, E, n_t)
             ps = np.broadcast_to(psi[..., None], ts.shape)
             f = 1.0

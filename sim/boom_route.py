@@ -6,6 +6,13 @@ between strokes, stow), so that the routing can be swapped in one place. It call
 detours, then a seeded RRT-Connect search, all checked against the site's solids with the boom's
 nominal sag by :class:`planner.boompath.MoveChecker`) and returns ``None`` when that finds no clear
 route: the executive then skips the stroke instead of pushing the boom through.
+
+A move that starts at a face (the pad just lifted off, or resting on it) may start where the planner's
+model cannot call the boom clear: the nominal sag puts the modelled pad a few millimetres behind the
+face plane it is touching. Such a move first retracts the extension by :data:`BACK_OUT`: a shorter
+boom lies inside the volume of the longer one along the same ray (and sags less), so the retraction
+is clear whenever the boom is where it stands, and the pad leaves the face along the boom (the wrist
+alignment keeps the boom within 90 deg of the face's inward normal). The rest is routed from there.
 """
 
 from __future__ import annotations
@@ -18,6 +25,18 @@ from planner.boompath import BoomPathError, boom_waypoints
 from planner.timing import stow_q, stow_waypoints
 from wbc.params import RobotParams
 
+#: retraction [m] that starts a move the planner's model cannot start where the boom stands
+BACK_OUT = 0.15
+
+
+def _backed_out(q: np.ndarray, robot: RobotParams) -> np.ndarray | None:
+    """``q`` with the extension retracted by :data:`BACK_OUT` (clipped at the minimum), or None when the
+    boom is already at its minimum extension."""
+    lo = float(robot.extension_limits[0])
+    if q[2] <= lo + 1e-6:
+        return None
+    return np.array([q[0], q[1], max(lo, q[2] - BACK_OUT)])
+
 
 def boom_route(
     base_pose: Sequence[float], q_from: Sequence[float], q_to: Sequence[float], scenario, robot: RobotParams
@@ -29,14 +48,21 @@ def boom_route(
         base_pose: odometry ``(x, y, yaw)`` [m, m, rad].
         q_from, q_to: boom joints [rad, rad, m] (the encoders' side).
         scenario: the :class:`planner.field.Scenario` (its solids; the collision model is built once).
-        robot: the robot settings (unused: the scenario's robot is the one the planner routes for).
+        robot: the robot settings (its extension limits; the scenario's robot is the one routed for).
     """
-    del robot
+    qa = np.asarray(q_from, dtype=float)
     try:
-        waypoints = boom_waypoints(base_pose, q_from, q_to, scenario)
+        return [np.asarray(w, dtype=float) for w in boom_waypoints(base_pose, qa, q_to, scenario)]
+    except BoomPathError:
+        pass
+    back = _backed_out(qa, robot)
+    if back is None:
+        return None
+    try:
+        rest = boom_waypoints(base_pose, back, q_to, scenario)
     except BoomPathError:
         return None
-    return [np.asarray(w, dtype=float) for w in waypoints]
+    return [back, *(np.asarray(w, dtype=float) for w in rest)]
 
 
 def stow_route(
@@ -54,8 +80,16 @@ def stow_route(
     try:
         return [np.asarray(w, dtype=float) for w in stow_waypoints(q0, robot, base_pose, scenario)], True
     except BoomPathError:
-        stow = stow_q(robot)
-        return [np.array([q0[0], q0[1], stow[2]]), stow], False
+        pass
+    back = _backed_out(q0, robot)
+    if back is not None:
+        try:
+            rest = stow_waypoints(back, robot, base_pose, scenario)
+            return [back, *(np.asarray(w, dtype=float) for w in rest)], True
+        except BoomPathError:
+            pass
+    stow = stow_q(robot)
+    return [np.array([q0[0], q0[1], stow[2]]), stow], False
 
 
 __all__ = ["boom_route", "stow_route"]

@@ -58,6 +58,7 @@ from control.stroke import Stroke
 from control.stroke_controller import StrokeController
 from control.tangential import TangentialGains
 from planner import timing
+from planner.boompath import BoomPathError
 from planner.coverage import coverage_areas
 from planner.solids import own_face_tail, site_solids
 from sim import force_guard
@@ -831,6 +832,10 @@ class MissionRunner:
             exists (the stroke is skipped, the boom has not moved).
         """
         for attempt in range(MOVE_ATTEMPTS):
+            # a pad still pressing on a face (a cut lift-off, a sensor offset) is freed first: the route
+            # is asked from where the boom is once it is clear
+            if not self._free_before_move(phase):
+                continue
             route = boom_route(self.readings.base, self.readings.q, q_pre, self.scenario, self.robot)
             if route is None:
                 self._event("skip", "no clear boom move to the stroke: skipped")
@@ -1007,7 +1012,10 @@ class MissionRunner:
             items.append((ln, float(s.get("speed", self.mission.sweep_speed)), s["q_start"], s["q_end"],
                           release, timing.standoff_joints(base, s["start"], normal, self.robot),
                           timing.standoff_joints(base, s["end"], normal, self.robot)))
-        sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario)
+        try:
+            sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario)
+        except BoomPathError:  # a hand-made plan's stroke with no clear move: the direct moves' time
+            sweep, deploy = timing.stance_times(items, self.robot)
         self.planned_time += sweep + deploy
 
     # ------------------------------------------------------------------ results

@@ -99,7 +99,6 @@ def test_the_issue_site_meets_the_mission_criteria_on_a_clear_plan():
     assert m["coverage_achieved"] >= 0.99 * m["coverage_planned"]
 
 
-@pytest.mark.xfail(strict=True, reason="RMS 0.174, 0.113 N: 1 N on the 45-degree panel from a 2.4 m boom")
 def test_the_issue_sites_45_degree_strokes_track_within_0_15_N():
     _, _, m, _ = issue_site_run("nominal")
     assert max(s["rms_force_error"] for s in m["strokes"][3:]) <= 0.15

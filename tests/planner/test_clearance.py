@@ -20,8 +20,8 @@ from test_plans import document_of
 from planner.clearance import GROUND, SiteModel
 from planner.collision import FootprintChecker, plan_checker
 from planner.coverage import face_lanes
-from planner.fieldgen import grid_field
 from planner.field import KeepOut, Panel, Scenario, Site
+from planner.fieldgen import grid_field
 from planner.reach import ReachModel
 from planner.reachtable import lane_points
 from planner.strokeclear import (
@@ -30,7 +30,6 @@ from planner.strokeclear import (
     envelope_clear,
     strokes_clear,
 )
-from wbc.params import RobotParams
 
 
 def _site(seed: int) -> Scenario:
@@ -56,10 +55,15 @@ def _oracle_distance(solids, points: np.ndarray, radius: float, own=()) -> float
     sample = np.vstack([pts, w @ pts] + [pts[i] + t * (pts[j] - pts[i]) for i in range(len(pts))
                                          for j in range(i + 1, len(pts)) for t in np.linspace(0, 1, 60)[1:-1, None]])
     best = float(sample[:, 2].min()) - radius
-    for s in solids:
-        if s.panel in own:
-            continue
-        best = min(best, float(s.distance(sample).min()) - radius)
+    # exact pruning: a solid farther from the sample's centre than the sample's radius plus the best
+    # distance so far cannot be closer (triangle inequality); nearest first
+    centre = sample.mean(axis=0)
+    spread = float(np.linalg.norm(sample - centre, axis=1).max())
+    near = sorted((float(s.distance(centre[None])[0]), i) for i, s in enumerate(solids) if s.panel not in own)
+    for dc, i in near:
+        if dc - spread - radius >= best:
+            break
+        best = min(best, float(solids[i].distance(sample).min()) - radius)
     return best
 
 
