@@ -13,7 +13,10 @@ Usage::
     python benchmarks/plan_scaling.py                 # 10, 100, 1000, 10000 panels
     python benchmarks/plan_scaling.py --sizes 10 100 1000
 
-The last line is ``plan_scaling panels=1000 seconds=S``.
+Below each size's line: the wall and CPU seconds of every stage (a loaded machine reads high on the
+wall clock, not on the CPU) and the clearance checks' share of the planning time (the site model's
+queries: strokes, access moves, boom moves, envelopes). The last line is
+``plan_scaling panels=1000 seconds=S clearance_share=F``.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-bound", action="store_true", help="skip the set-cover lower bound of large fields")
     args = ap.parse_args(argv)
     rows = []
+    share: dict[int, float] = {}
     header = (f"{'panels':>7} {'stances':>7} {'bound':>6} {'gap%':>6} {'strokes':>8} {'coverage':>9} "
               f"{'overlap':>8} {'drive_m':>9} {'seconds':>8}")
     for n in args.sizes:
@@ -55,9 +59,14 @@ def main(argv: list[str] | None = None) -> int:
                 f"{s['drive_length']:>9.1f} {seconds:>8.2f}")
         print(header if len(rows) == 1 else "", end="\n" if len(rows) == 1 else "")
         print(line, flush=True)
+        wall, cpu = info["seconds"], info["cpu_seconds"]
+        clear = float(info.get("clearance_seconds", 0.0))
+        share[n] = clear / max(seconds, 1e-9)
+        print(f"{'':>7} stages [s wall / cpu]: " + ", ".join(f"{k} {wall[k]:.1f}/{cpu[k]:.1f}" for k in wall)
+              + f"; clearance checks {clear:.1f} s = {100 * share[n]:.0f} % of the planning time", flush=True)
     for n, seconds in rows:
         if n == 1000:
-            print(f"plan_scaling panels=1000 seconds={seconds:.2f}")
+            print(f"plan_scaling panels=1000 seconds={seconds:.2f} clearance_share={share[n]:.2f}")
     return 0
 
 

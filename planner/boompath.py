@@ -102,8 +102,13 @@ class MoveChecker:
         own: panel indices the move leaves or reaches (their faces may be touched by the pad).
     """
 
-    def __init__(self, site: SiteModel, base_pose: Sequence[float], own: Sequence[int] = (),
-                 ends: Sequence[np.ndarray] = ()) -> None:
+    def __init__(
+        self,
+        site: SiteModel,
+        base_pose: Sequence[float],
+        own: Sequence[int] = (),
+        ends: Sequence[np.ndarray] = (),
+    ) -> None:
         self.site = site
         sc = site.scenario
         self.robot = sc.robot
@@ -125,9 +130,13 @@ class MoveChecker:
         q = self.actual(q_servo)
         return boom_points(np.broadcast_to(self.base, (len(q), 3)), q, self.robot)[1]
 
-    def configs_clear(self, q_servo: np.ndarray, grow: float = 0.5 * SAMPLE_GAP,
-                      own: np.ndarray | None = None, ends: np.ndarray | None = None
-                      ) -> tuple[np.ndarray, np.ndarray]:
+    def configs_clear(
+        self,
+        q_servo: np.ndarray,
+        grow: float = 0.5 * SAMPLE_GAP,
+        own: np.ndarray | None = None,
+        ends: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(N,) bool and culprit codes: servo configurations (N, 3) whose boom and pad keep clear.
 
         ``grow`` [m] is added to the boom radius and given to the pad as a radius; ``own`` (N, m)
@@ -202,13 +211,16 @@ class MoveChecker:
             q = qa + s * (qb - qa)
             qa_ = self.actual(q)
             base = np.broadcast_to(self.base, (len(q), 3))
-            pts = np.concatenate([boom_points(base, qa_, self.robot)[1][:, None, :],
-                                  air_pad(base, qa_, self.robot)], axis=1)
+            pts = np.concatenate(
+                [boom_points(base, qa_, self.robot)[1][:, None, :], air_pad(base, qa_, self.robot)], axis=1
+            )
             step = np.linalg.norm(np.diff(pts, axis=0), axis=2).max() if n > 0 else 0.0
             if step <= gap:
                 return q
             if n >= MAX_MOVE_SAMPLES:  # the sag jumps (a boom too soft for its weight): not a move to make
-                raise UnresolvedMove(f"the boom's sag cannot be followed along {qa.tolist()} -> {qb.tolist()}")
+                raise UnresolvedMove(
+                    f"the boom's sag cannot be followed along {qa.tolist()} -> {qb.tolist()}"
+                )
             n = min(MAX_MOVE_SAMPLES, math.ceil(n * step / gap * 1.1))
 
     def path_clear(self, q_from: np.ndarray, waypoints: Sequence[np.ndarray]) -> bool:
@@ -234,7 +246,9 @@ class MoveChecker:
             return False
         # pieces between the coarse samples, each decided at once by its hulls where it can be
         pieces = [(c[i], c[i + 1]) for c in coarse for i in range(len(c) - 1)]
-        own = np.broadcast_to(self.own if len(self.own) else np.array([-1]), (len(pieces), max(1, len(self.own))))
+        own = np.broadcast_to(
+            self.own if len(self.own) else np.array([-1]), (len(pieces), max(1, len(self.own)))
+        )
         done = _hull_clear(self, pieces, np.ascontiguousarray(own))
         rest = [pieces[i] for i in np.flatnonzero(~done)]
         if not rest:
@@ -265,8 +279,9 @@ def own_panels(site: SiteModel, base_pose, q_servo: Sequence[np.ndarray]) -> lis
     return sorted(out)
 
 
-def moves_waypoints(site, base_pose: Sequence[float], legs: Sequence[tuple[np.ndarray, np.ndarray]]
-                    ) -> list[list[np.ndarray]]:
+def moves_waypoints(
+    site, base_pose: Sequence[float], legs: Sequence[tuple[np.ndarray, np.ndarray]]
+) -> list[list[np.ndarray]]:
     """:func:`boom_waypoints` of several moves at one base pose, their direct lines checked in one batch.
 
     Args:
@@ -336,8 +351,10 @@ def _hull_clear(chk: MoveChecker, legs, own: np.ndarray, ends: np.ndarray | None
     piv, tip = boom_points(base, q, r)
     pad = air_pad(base, q, r).reshape(n_legs, HULL_SAMPLES, 4, 3)
     tip = tip.reshape(n_legs, HULL_SAMPLES, 3)
-    step = np.maximum(np.linalg.norm(np.diff(tip, axis=1), axis=2).max(axis=1),
-                      np.linalg.norm(np.diff(pad, axis=1), axis=3).max(axis=(1, 2)))
+    step = np.maximum(
+        np.linalg.norm(np.diff(tip, axis=1), axis=2).max(axis=1),
+        np.linalg.norm(np.diff(pad, axis=1), axis=3).max(axis=(1, 2)),
+    )
     eps = 0.5 * step + 1e-6
     cand = eps <= HULL_EPS
     own = np.array(own, dtype=np.int64)
@@ -392,8 +409,15 @@ def access_in(q_to: np.ndarray, robot, gravity: float, family: str) -> list[np.n
     return [np.clip(w, lo, hi) for w in out]  # as the runner clips its aim (a standoff at a limit)
 
 
-def ray_moves(q_from: np.ndarray, q_to: np.ndarray, robot, gravity: float, via_stow: bool = False,
-              out_family: str = "ray", in_family: str = "ray") -> list[np.ndarray]:
+def ray_moves(
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    robot,
+    gravity: float,
+    via_stow: bool = False,
+    out_family: str = "ray",
+    in_family: str = "ray",
+) -> list[np.ndarray]:
     """An access move ``q_from -> q_to`` (servo joints): leave ``q_from`` the reverse way of
     :func:`access_in` (``out_family``), turn at the shortest extension (``via_stow``: through the
     stowed boom, the way the planner checks when a solid stands near the pivot), come in to ``q_to``
@@ -408,8 +432,9 @@ def ray_moves(q_from: np.ndarray, q_to: np.ndarray, robot, gravity: float, via_s
     return _dedupe([np.asarray(q_from, dtype=float)] + out)[1:]
 
 
-def _ray(q_actual: np.ndarray, e0: float, e1: float, robot, gravity: float,
-         include_start: bool = False) -> list[np.ndarray]:
+def _ray(
+    q_actual: np.ndarray, e0: float, e1: float, robot, gravity: float, include_start: bool = False
+) -> list[np.ndarray]:
     """Servo waypoints along the actual ray of ``q_actual`` from extension ``e0`` to ``e1``."""
     if abs(e1 - e0) < 1e-12:
         q = np.array([q_actual[0], q_actual[1], e0])
@@ -420,12 +445,18 @@ def _ray(q_actual: np.ndarray, e0: float, e1: float, robot, gravity: float,
     ga = gravity * _moment_of(robot, e_far)
     gain = 1.0 / max(1e-3, 1.0 - ga / robot.pitch_stiffness)
     curv = gravity * robot.linear_density * abs(math.cos(q_actual[1])) * gain * e_far
-    n = 1 if curv <= 0.0 else max(1, math.ceil(abs(e1 - e0) / math.sqrt(8.0 * robot.pitch_stiffness
-                                                                       * 0.8 * RAY_DEVIATION / curv)))
+    n = (
+        1
+        if curv <= 0.0
+        else max(
+            1, math.ceil(abs(e1 - e0) / math.sqrt(8.0 * robot.pitch_stiffness * 0.8 * RAY_DEVIATION / curv))
+        )
+    )
     while True:
         es = np.linspace(e0, e1, n + 1)
-        wp = air_servo(np.column_stack([np.full(n + 1, q_actual[0]), np.full(n + 1, q_actual[1]), es]),
-                       robot, gravity)
+        wp = air_servo(
+            np.column_stack([np.full(n + 1, q_actual[0]), np.full(n + 1, q_actual[1]), es]), robot, gravity
+        )
         if n >= 64 or _ray_deviation(wp, q_actual[1], robot, gravity) <= RAY_DEVIATION:
             break
         n *= 2
@@ -472,8 +503,13 @@ def _detours(qa: np.ndarray, qb: np.ndarray, robot, gravity: float) -> list[list
     return out
 
 
-def boom_waypoints(base_pose: Sequence[float], q_from: Sequence[float], q_to: Sequence[float],
-                   site, own: Sequence[int] | None = None) -> list[np.ndarray]:
+def boom_waypoints(
+    base_pose: Sequence[float],
+    q_from: Sequence[float],
+    q_to: Sequence[float],
+    site,
+    own: Sequence[int] | None = None,
+) -> list[np.ndarray]:
     """Servo waypoints of a clear boom move from ``q_from`` to ``q_to`` (``q_to`` last, ``q_from`` not
     included).
 
@@ -509,9 +545,11 @@ def boom_waypoints(base_pose: Sequence[float], q_from: Sequence[float], q_to: Se
         what = model.culprit_name(int(cul[np.argmin(ok)])) if not ok.all() else "a joint limit"
     except UnresolvedMove:
         what = "a sag the boom model cannot follow"
-    raise BoomPathError(f"no clear boom move from {np.round(qa, 4).tolist()} to {np.round(qb, 4).tolist()} at "
-                        f"base pose {np.round(np.asarray(base_pose, float), 3).tolist()}: the direct move "
-                        f"meets {what}, and no detour or searched path is clear")
+    raise BoomPathError(
+        f"no clear boom move from {np.round(qa, 4).tolist()} to {np.round(qb, 4).tolist()} at "
+        f"base pose {np.round(np.asarray(base_pose, float), 3).tolist()}: the direct move "
+        f"meets {what}, and no detour or searched path is clear"
+    )
 
 
 def _rrt(chk: MoveChecker, qa: np.ndarray, qb: np.ndarray) -> list[np.ndarray] | None:
@@ -571,6 +609,19 @@ def _rrt(chk: MoveChecker, qa: np.ndarray, qb: np.ndarray) -> list[np.ndarray] |
     return out[1:]
 
 
-__all__ = ["ABOVE_ANGLE", "ABOVE_RESERVE", "BoomPathError", "MoveChecker", "OWN_RANGE", "RAY_DEVIATION", "SAMPLE_GAP",
-           "above_pitch", "access_in", "boom_waypoints", "moves_waypoints", "own_panels", "ray_moves",
-           "site_model"]
+__all__ = [
+    "ABOVE_ANGLE",
+    "ABOVE_RESERVE",
+    "BoomPathError",
+    "MoveChecker",
+    "OWN_RANGE",
+    "RAY_DEVIATION",
+    "SAMPLE_GAP",
+    "above_pitch",
+    "access_in",
+    "boom_waypoints",
+    "moves_waypoints",
+    "own_panels",
+    "ray_moves",
+    "site_model",
+]

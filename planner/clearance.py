@@ -159,9 +159,9 @@ class SiteModel:
         self.edges = np.zeros((n, e_max, 3))
         self.verts = np.zeros((n, v_max, 3))
         for i, (e, sol) in enumerate(zip(edges, self.solids, strict=True)):
-            self.edges[i, :len(e)], self.edges[i, len(e):] = e, e[0]
+            self.edges[i, : len(e)], self.edges[i, len(e) :] = e, e[0]
             v = sol.vertices
-            self.verts[i, :len(v)], self.verts[i, len(v):] = v, v[0]
+            self.verts[i, : len(v)], self.verts[i, len(v) :] = v, v[0]
         f_max = max((len(p[1]) for p in planes), default=1)
         self.normals = np.zeros((n, f_max, 3))
         self.offsets = np.zeros((n, f_max))
@@ -209,9 +209,17 @@ class SiteModel:
         return qi[keep].astype(np.int64), sj[keep].astype(np.int64)
 
     # ------------------------------------------------------------------ the query
-    def clear(self, shapes: np.ndarray, radius, need: float | None = None, own: np.ndarray | None = None,
-              ground: bool = True, only: int | None = None, pairs: tuple | None = None,
-              blockers: bool = False):
+    def clear(
+        self,
+        shapes: np.ndarray,
+        radius,
+        need: float | None = None,
+        own: np.ndarray | None = None,
+        ground: bool = True,
+        only: int | None = None,
+        pairs: tuple | None = None,
+        blockers: bool = False,
+    ):
         """Which shapes keep ``need`` from every solid (but their own panels') and from the ground.
 
         Args:
@@ -318,8 +326,14 @@ class SiteModel:
                 return culprit == NONE, culprit, (qi[hit], sj[hit])
         return (culprit == NONE, culprit) + ((none,) if blockers else ())
 
-    def clear_fans(self, fans: np.ndarray, radius, own: np.ndarray | None = None, pairs: tuple | None = None,
-                   cuts: tuple[float, ...] = FAN_CUTS) -> tuple[np.ndarray, np.ndarray]:
+    def clear_fans(
+        self,
+        fans: np.ndarray,
+        radius,
+        own: np.ndarray | None = None,
+        pairs: tuple | None = None,
+        cuts: tuple[float, ...] = FAN_CUTS,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`clear` for fans: shapes whose first point is an apex (the pivot) and the rest far away.
 
         A long fan's bounding box holds many solids it passes far from; cut into pieces between the
@@ -335,13 +349,22 @@ class SiteModel:
         for a, b in zip(t[:-1], t[1:], strict=True):
             lo = apex + a * (far - apex)
             hi = apex + b * (far - apex)
-            pieces.append(np.concatenate([apex, hi], axis=1) if a == 0.0 else np.concatenate([lo, hi], axis=1))
+            pieces.append(
+                np.concatenate([apex, hi], axis=1) if a == 0.0 else np.concatenate([lo, hi], axis=1)
+            )
         m = len(pieces)
         width = max(p.shape[1] for p in pieces)
-        stack = np.stack([np.concatenate([p, np.repeat(p[:, -1:, :], width - p.shape[1], axis=1)], axis=1)
-                          for p in pieces], axis=1).reshape(n * m, width, 3)
+        stack = np.stack(
+            [
+                np.concatenate([p, np.repeat(p[:, -1:, :], width - p.shape[1], axis=1)], axis=1)
+                for p in pieces
+            ],
+            axis=1,
+        ).reshape(n * m, width, 3)
         rad = np.repeat(np.broadcast_to(np.asarray(radius, dtype=float), (n,)), m)
-        own_rep = None if own is None else np.repeat(np.asarray(own, dtype=np.int64).reshape(n, -1), m, axis=0)
+        own_rep = (
+            None if own is None else np.repeat(np.asarray(own, dtype=np.int64).reshape(n, -1), m, axis=0)
+        )
         sub = None
         if pairs is not None:
             rows, sol = (np.asarray(x, dtype=np.int64) for x in pairs)
@@ -352,7 +375,9 @@ class SiteModel:
         first = np.argmin(ok, axis=1)
         return ok.all(axis=1), np.where(ok.all(axis=1), NONE, cul[np.arange(n), first])
 
-    def distance(self, points: np.ndarray, radius: float = 0.0, own=(), ground: bool = True) -> tuple[float, int]:
+    def distance(
+        self, points: np.ndarray, radius: float = 0.0, own=(), ground: bool = True
+    ) -> tuple[float, int]:
         """Exact clearance [m] of one shape (hull of ``points`` swept by ``radius``) and its nearest solid.
 
         The smallest distance to any solid not of the panels ``own`` (and to the ground), with the

@@ -320,7 +320,8 @@ def plan_drive(
         path[0], path[-1] = p0, p1
         bad = np.flatnonzero(~checker.free(path))
         if len(bad):
-            raise DriveError(f"internal error: the drive lattice's path collides at {path[int(bad[0])].tolist()}")
+            at = path[int(bad[0])].tolist()
+            raise DriveError(f"internal error: the drive lattice's path collides at {at}")
         return _finish(path, path[[0, -1]], "lattice")
     # 2. follow a guide path on the clearance grid, repairing blocked pieces with RRT-Connect
     from planner.geodesic import connected

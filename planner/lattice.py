@@ -97,7 +97,7 @@ class DriveLattice:
 
     # ------------------------------------------------------------------ free poses
     def _raster(self, checker: FootprintChecker) -> None:
-        """Distance field [m] of the (grown) obstacles on a raster: a lower bound after ``- RASTER*sqrt 2``."""
+        """Distance field [m] of the (grown) obstacles on a raster (lower bound after ``- RASTER*sqrt 2``)."""
         (x0, x1), (y0, y1) = checker.bounds
         g = RASTER
         self.gx0, self.gy0 = x0 - g, y0 - g
@@ -185,7 +185,7 @@ class DriveLattice:
         self.prims = np.array(offs)  # (P, SAMPLES, 3)
 
     def _apply(self, states: np.ndarray, prim: np.ndarray | None = None) -> np.ndarray:
-        """Sample poses (N, P, SAMPLES, 3) of every primitive (or ``prim`` (N,) one each) from states (N, 3)."""
+        """Sample poses (N, P, SAMPLES, 3) of every primitive (or ``prim`` (N,): one each) from (N, 3)."""
         x, y, th = states[:, 0], states[:, 1], states[:, 2]
         c, s = np.cos(th), np.sin(th)
         off = self.prims[None] if prim is None else self.prims[prim][:, None]  # (1|N, P|1, S, 3)
@@ -200,7 +200,10 @@ class DriveLattice:
         poses = np.atleast_2d(poses)
         ix = np.floor((poses[:, 0] - self.xmin) / CELL).astype(np.int64)
         iy = np.floor((poses[:, 1] - self.ymin) / CELL).astype(np.int64)
-        ih = np.floor(np.mod(poses[:, 2], 2.0 * math.pi) / (2.0 * math.pi) * HEADINGS).astype(np.int64) % HEADINGS
+        ih = (
+            np.floor(np.mod(poses[:, 2], 2.0 * math.pi) / (2.0 * math.pi) * HEADINGS).astype(np.int64)
+            % HEADINGS
+        )
         ok = (ix >= 0) & (ix < self.nx) & (iy >= 0) & (iy < self.ny)
         return np.where(ok, (ix * self.ny + iy) * HEADINGS + ih, -1)
 
@@ -294,8 +297,10 @@ class DriveLattice:
         if not self.reached:
             return out
         free_pose = self.free(poses)
-        tries = [self.near_slots(p)[:JUNCTION_TRIES] if free_pose[i] else np.zeros(0, dtype=np.int64)
-                 for i, p in enumerate(poses)]
+        tries = [
+            self.near_slots(p)[:JUNCTION_TRIES] if free_pose[i] else np.zeros(0, dtype=np.int64)
+            for i, p in enumerate(poses)
+        ]
         for attempt in range(JUNCTION_TRIES):
             todo = [i for i in range(len(poses)) if out[i] is None and attempt < len(tries[i])]
             if not todo:
@@ -310,7 +315,7 @@ class DriveLattice:
             ok = self.free(np.vstack(curves))
             pos = 0
             for i, c, k in zip(todo, curves, counts, strict=True):
-                if ok[pos:pos + k].all():
+                if ok[pos : pos + k].all():
                     out[i] = Junction(int(tries[i][attempt]), c)
                 pos += k
         return out
@@ -359,7 +364,7 @@ def tree_path(lattice: DriveLattice, a_slot: int, b_slot: int) -> np.ndarray:
     # path_to lists the start, then the samples of each primitive: the lca state sits at depth * samples
     cut = depth * lattice.samples
     down = pa[: len(pa) - cut]  # from a back to the lca (inclusive)
-    rest = pb[cut + 1:]
+    rest = pb[cut + 1 :]
     return np.vstack([down, rest])
 
 

@@ -132,16 +132,17 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     # drivability before reachability and the set cover: a candidate is evaluated (and offered) only with
     # a checked drive from the start (the same drive reversed brings the rover back)
     all_poses, free, drivable = _drivable(poses, checker, lattice, start, junction, timer)
+    start_txt = tuple(round(v, 3) for v in site.start)
     if not drivable.any():
         raise NoPlanError(
-            f"scenario {scenario.name!r}: the start pose {tuple(round(v, 3) for v in site.start)} cannot reach "
+            f"scenario {scenario.name!r}: the start pose {start_txt} cannot reach "
             f"any stance: none of the {int(free.sum())} collision-free candidate stances can be driven to "
             "(walled off by keep-outs, panels or the site bounds: the rover footprint, keeping "
             f"{mission.clearance:g} m from panels and tall keep-outs, cannot pass)")
     fposes = all_poses[drivable]
     if loud:
-        say(f"stances: {int(free.sum())}/{len(all_poses)} candidate poses are collision-free, {len(fposes)} can be "
-            f"driven to; {len(lanes)} strokes on {n_panels} panels")
+        say(f"stances: {int(free.sum())}/{len(all_poses)} candidate poses are collision-free, "
+            f"{len(fposes)} can be driven to; {len(lanes)} strokes on {n_panels} panels")
     with timer("reach"):
         table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
     # second round: faces with a lane no first-round stance reaches whole get dense candidates
@@ -151,11 +152,13 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     short = sorted({lanes[i].panel for i in np.nonzero(~whole)[0].tolist()})
     if short and len(short) <= DENSE_MAX_PANELS:
         extra, _ = generate_candidates(scenario, short, dense=True)
-        all_poses, free, drivable = _drivable(np.vstack([all_poses, extra]), checker, lattice, start, junction,
-                                              timer)
+        all_poses, free, drivable = _drivable(
+            np.vstack([all_poses, extra]), checker, lattice, start, junction, timer
+        )
         fposes = all_poses[drivable]
         if loud:
-            say(f"stances: {len(short)} faces not reached whole, {len(fposes)} drivable candidates with dense ones")
+            say(f"stances: {len(short)} faces not reached whole, {len(fposes)} drivable candidates "
+                "with dense ones")
         with timer("reach"):
             table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
     banned: set[int] = set()  # (every candidate of the table can be driven to)
@@ -172,10 +175,10 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         lines = "; ".join(f"{p['panel']}: {p['reason']}" for p in reasons)
         if reasons and all(UNDRIVABLE_TEXT in p["reason"] for p in reasons):
             raise NoPlanError(
-                f"scenario {scenario.name!r}: the start pose {tuple(round(v, 3) for v in site.start)} cannot "
+                f"scenario {scenario.name!r}: the start pose {start_txt} cannot "
                 "reach any stance that reaches a face: they are walled off by keep-outs, panels or the site "
-                f"bounds (the rover footprint, keeping {mission.clearance:g} m from panels and tall keep-outs, "
-                f"cannot pass) ({lines})")
+                f"bounds (the rover footprint, keeping {mission.clearance:g} m from panels and tall "
+                f"keep-outs, cannot pass) ({lines})")
         raise NoPlanError(f"scenario {scenario.name!r}: no stroke can be reached and kept clear from any "
                           f"stance the rover can drive to, nothing to plan ({lines})")
     if loud:
@@ -196,7 +199,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     lower_bound = cover.lower_bound
     if loud:
         bound = f"lower bound {cover.lower_bound:g}" if (cover.optimal or with_bound) else "no bound"
-        say(f"set cover: {len(cover.chosen)} stances ({bound}, {'optimal' if cover.optimal else 'tiled MILP'})")
+        kind = "optimal" if cover.optimal else "tiled MILP"
+        say(f"set cover: {len(cover.chosen)} stances ({bound}, {kind})")
     pieces = assign_pieces(table, lanes, cover.chosen, lanes_whole, banned)
     used = sorted({p.cand for p in pieces})
     with timer("order"):
@@ -233,7 +237,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         say(f"stances: {len(seq)} chosen, set-cover lower bound {lower_bound:g} "
             f"(gap {len(seq) - lower_bound:g})")
     plan_info = {"lower_bound": lower_bound, "candidates": len(fposes), "cover_seconds": cover_seconds,
-                 "bound_seconds": bound_seconds, "cover_matrix": mat, "seconds": dict(timer.seconds), "cpu_seconds": dict(timer.cpu),
+                 "bound_seconds": bound_seconds, "cover_matrix": mat, "seconds": dict(timer.seconds),
+                 "cpu_seconds": dict(timer.cpu),
                  "clearance_seconds": site_model.stats["seconds"], "drivable": int(drivable.sum()),
                  "free": int(free.sum()), "lattice_states": lattice.reached,
                  "reach_whole_pairs": table.reach_whole, "clear_whole_pairs": len(table.whole_cand)}

@@ -63,16 +63,28 @@ def _clear_from_numbers(scenario: Scenario, exact: SiteModel, pose: np.ndarray, 
             # not clear as one pyramid (e.g. a standoff clipped to the shortest extension): cell by cell
             n = max(1, math.ceil(float(np.linalg.norm(t1[m] - t0[m])) / SAMPLE_STEP - 1e-9))
             pts = t0[m] + np.linspace(0.0, 1.0, n + 1)[:, None] * (t1[m] - t0[m])
-            ok[m] = bool(cells_clear(exact, scenario, k, pose[None], pts, np.ones((1, len(pts) - 1), bool)).all())
+            ok[m] = bool(
+                cells_clear(exact, scenario, k, pose[None], pts, np.ones((1, len(pts) - 1), bool)).all()
+            )
         if not swing:
             both = swing_paths_clear(exact, scenario, pose, k, np.vstack([t0, t1]))
-            ok &= both[: len(idx)] & both[len(idx):]
+            ok &= both[: len(idx)] & both[len(idx) :]
         out[idx] = ok
     return out
 
 
-def build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray, seq: list[int],
-               pieces: list[Piece], drives, legs, checker: FootprintChecker, site: SiteModel) -> dict:
+def build_plan(
+    scenario: Scenario,
+    lanes,
+    table: ReachTable,
+    fposes: np.ndarray,
+    seq: list[int],
+    pieces: list[Piece],
+    drives,
+    legs,
+    checker: FootprintChecker,
+    site: SiteModel,
+) -> dict:
     """The plan dict (``spec/plan.md``) of the chosen stances in tour order, verified from its own numbers.
 
     Every stroke is re-checked from the rounded numbers (reach every :data:`VERIFY_STEP`, clearance
@@ -143,8 +155,9 @@ def build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray,
             pts_all.append(pa + np.linspace(0.0, 1.0, n + 1)[:, None] * (pb - pa))
             nrm_all.append(np.broadcast_to(panel.normal, (n + 1, 3)))
             counts.append(n + 1)
-        code_all, m_all = strict.check_reference(pose, np.vstack(pts_all), np.vstack(nrm_all),
-                                                 with_margin=True)
+        code_all, m_all = strict.check_reference(
+            pose, np.vstack(pts_all), np.vstack(nrm_all), with_margin=True
+        )
         ends = np.cumsum(counts)
         clear_ok = _clear_from_numbers(scenario, exact, pose, geo)
         lo, hi = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
@@ -154,8 +167,14 @@ def build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray,
             length = float(np.linalg.norm(pb - pa))
             q0 = np.round(inverse(pose, pa, robot), DECIMALS) + 0.0
             q1 = np.round(inverse(pose, pb, robot), DECIMALS) + 0.0
-            if (np.any(code != 0) or np.any(q0 < lo) or np.any(q0 > hi) or np.any(q1 < lo) or np.any(q1 > hi)
-                    or not clear_ok[gi]):
+            if (
+                np.any(code != 0)
+                or np.any(q0 < lo)
+                or np.any(q0 > hi)
+                or np.any(q1 < lo)
+                or np.any(q1 > hi)
+                or not clear_ok[gi]
+            ):
                 dropped += 1
                 continue
             kid = stroke_ids[kidx]
@@ -168,26 +187,50 @@ def build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray,
             # open slivers between strokes that abut (overlap 0) or at split points
             s = table.params[p.lane]
             covered_rects.setdefault(ln.panel, []).append(
-                stroke_rect(panel, axis, robot.pad_width, ln.offset, s[p.k0], s[p.k1]))
-            strokes.append({
-                "id": kid, "panel": panel.id, "stance": sid[c],
-                "start": pa.tolist(), "end": pb.tolist(),
-                "width": rnd(robot.pad_width), "force": rnd(mission.force), "speed": rnd(mission.sweep_speed),
-                "q_start": q0.tolist(), "q_end": q1.tolist(),
-            })
-            rows_here.append((length, mission.sweep_speed, q0, q1,
-                              release_distance(pose[2], q1, panel.normal, mission.force, robot),
-                              standoff_joints(pose, pa, panel.normal, robot),
-                              standoff_joints(pose, pb, panel.normal, robot)))
+                stroke_rect(panel, axis, robot.pad_width, ln.offset, s[p.k0], s[p.k1])
+            )
+            strokes.append(
+                {
+                    "id": kid,
+                    "panel": panel.id,
+                    "stance": sid[c],
+                    "start": pa.tolist(),
+                    "end": pb.tolist(),
+                    "width": rnd(robot.pad_width),
+                    "force": rnd(mission.force),
+                    "speed": rnd(mission.sweep_speed),
+                    "q_start": q0.tolist(),
+                    "q_end": q1.tolist(),
+                }
+            )
+            rows_here.append(
+                (
+                    length,
+                    mission.sweep_speed,
+                    q0,
+                    q1,
+                    release_distance(pose[2], q1, panel.normal, mission.force, robot),
+                    standoff_joints(pose, pa, panel.normal, robot),
+                    standoff_joints(pose, pb, panel.normal, robot),
+                )
+            )
         if not ids_here:
             continue
         min_margin_all = min(min_margin_all, margin_here)
-        stances.append({"id": sid[c], "pose": {"x": rnd(pose[0]), "y": rnd(pose[1]), "yaw": rnd(pose[2])},
-                        "strokes": ids_here, "min_stability_margin": rnd(margin_here)})
+        stances.append(
+            {
+                "id": sid[c],
+                "pose": {"x": rnd(pose[0]), "y": rnd(pose[1]), "yaw": rnd(pose[2])},
+                "strokes": ids_here,
+                "min_stability_margin": rnd(margin_here),
+            }
+        )
         timing_rows.append((pose, rows_here))
     if dropped:
-        raise NoPlanError(f"internal check failed: {dropped} strokes did not pass the 1 cm and clearance re-check; "
-                          "this is a planner bug, please report it with the scenario")
+        raise NoPlanError(
+            f"internal check failed: {dropped} strokes did not pass the 1 cm and clearance re-check; "
+            "this is a planner bug, please report it with the scenario"
+        )
     # drives (paths rounded; endpoints are exactly the rounded stance / start numbers)
     drive_out = []
     drive_len = 0.0
@@ -200,8 +243,14 @@ def build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray,
         p = densify(p, checker)
         length = rnd(float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) if len(p) > 1 else 0.0)
         drive_len += length
-        drive_out.append({"from": "start" if a < 0 else sid[a], "to": "start" if b < 0 else sid[b],
-                          "length": length, "path": p.tolist()})
+        drive_out.append(
+            {
+                "from": "start" if a < 0 else sid[a],
+                "to": "start" if b < 0 else sid[b],
+                "length": length,
+                "path": p.tolist(),
+            }
+        )
     # summary
     face_area = 0.0
     covered = 0.0
@@ -219,17 +268,23 @@ def build_plan(scenario: Scenario, lanes, table: ReachTable, fposes: np.ndarray,
         try:
             s_t, d_t = stance_times(rows, robot, pose, site)
         except BoomPathError as exc:
-            raise NoPlanError(f"internal check failed: {exc}; this is a planner bug, please report it with "
-                              "the scenario") from exc
+            raise NoPlanError(
+                f"internal check failed: {exc}; this is a planner bug, please report it with the scenario"
+            ) from exc
         sweep += s_t
         deploy += d_t
     drive_time = drive_len / robot.max_speed
     summary = {
-        "panels": len(scenario.panels), "face_area": rnd(face_area), "covered_area": rnd(covered),
+        "panels": len(scenario.panels),
+        "face_area": rnd(face_area),
+        "covered_area": rnd(covered),
         "coverage": rnd(covered / face_area if face_area > 0 else 0.0),
         "overlap": rnd(twice / face_area if face_area > 0 else 0.0),
-        "stances": len(stances), "strokes": len(strokes),
-        "drive_length": rnd(drive_len), "drive_time": rnd(drive_time), "sweep_time": rnd(sweep),
+        "stances": len(stances),
+        "strokes": len(strokes),
+        "drive_length": rnd(drive_len),
+        "drive_time": rnd(drive_time),
+        "sweep_time": rnd(sweep),
         "mission_time": rnd(drive_time + sweep + deploy),
         "min_stability_margin": rnd(min_margin_all if stances else 0.0),
         "planning_time": 0.0,
@@ -258,8 +313,9 @@ def sha_of(scenario: Scenario) -> str:
     return ""
 
 
-def densify(p: np.ndarray, checker: FootprintChecker, max_step: float = 0.25, max_turn: float = 0.2
-            ) -> np.ndarray:
+def densify(
+    p: np.ndarray, checker: FootprintChecker, max_step: float = 0.25, max_turn: float = 0.2
+) -> np.ndarray:
     """Insert interpolated entries where rounding pushed two entries past the spec's spacing."""
     if len(p) < 2:
         return p

@@ -123,5 +123,15 @@ def write_plan(plan: dict, scenario: Scenario, outdir: str | Path) -> dict[str, 
     return {k: paths[k] for k in ("plan", "map", "scenario") if k in paths}
 
 
-__all__ = ["DECIMALS", "FORMAT", "atomic_write", "clean_number", "dumps_plan", "file_mode", "make_ids", "rnd", "rnd_vec",
-           "write_plan"]
+__all__ = [
+    "DECIMALS",
+    "FORMAT",
+    "atomic_write",
+    "clean_number",
+    "dumps_plan",
+    "file_mode",
+    "make_ids",
+    "rnd",
+    "rnd_vec",
+    "write_plan",
+]

@@ -106,9 +106,14 @@ def _expand(row_owner: np.ndarray, blockers: tuple[np.ndarray, np.ndarray]) -> t
     return rows, solids[np.arange(int(counts.sum())) + offs]
 
 
-def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, model: ReachModel,
-                      progress: Callable[[str], None] | None = None, site: SiteModel | None = None
-                      ) -> ReachTable:
+def build_reach_table(
+    scenario: Scenario,
+    lanes: list[Lane],
+    poses: np.ndarray,
+    model: ReachModel,
+    progress: Callable[[str], None] | None = None,
+    site: SiteModel | None = None,
+) -> ReachTable:
     """Evaluate every lane against the candidates near its face.
 
     Args:
@@ -160,8 +165,9 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
         mmin = np.full(len(ci), -np.inf)
         for b0 in range(0, len(ci), block):
             sl = slice(b0, b0 + block)
-            code, m = model.check(poses[cands[ci[sl]]][:, None, :], pts[li[sl]], panel.normal,
-                                  with_margin=True)
+            code, m = model.check(
+                poses[cands[ci[sl]]][:, None, :], pts[li[sl]], panel.normal, with_margin=True
+            )
             keep[sl] = np.all(code == 0, axis=1)
             mmin[sl] = m.min(axis=1)
         reach_whole += int(keep.sum())
@@ -173,7 +179,7 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
             rows = np.flatnonzero(keep & (cands[ci] == c))
             ends = np.concatenate([pts[li[rows], 0], pts[li[rows], -1]])
             ok = swing_paths_clear(site, scenario, poses[c], k, ends)
-            keep[rows] = ok[: len(rows)] & ok[len(rows):]
+            keep[rows] = ok[: len(rows)] & ok[len(rows) :]
         idx = np.flatnonzero(keep)
         if len(idx):
             uc, inv = np.unique(ci[idx], return_inverse=True)
@@ -189,8 +195,9 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
             lane_offs = np.array([lanes[i].offset for i in lane_ids])
             offsets = np.column_stack([lane_offs[first], lane_offs[last]])
             face_lanes_k = [lanes[i] for i in lane_ids]
-            b_ok, r_ok, dec, b_blk, a_blk = envelope_clear(site, scenario, k, face_lanes_k, poses[cands[uc]],
-                                                           offsets)
+            b_ok, r_ok, dec, b_blk, a_blk = envelope_clear(
+                site, scenario, k, face_lanes_k, poses[cands[uc]], offsets
+            )
             boom_ok, decided, acc_ok = b_ok, dec, r_ok.copy()
             for key, (rows, sol) in (("b", b_blk), ("a", a_blk)):
                 blk[key][0].append(rows)
@@ -198,8 +205,9 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
             # where the ray access fails over these lanes, the access from above
             retry = np.flatnonzero(dec & ~r_ok)
             if len(retry):
-                above, adec, (rows, sol) = above_envelope(site, scenario, k, face_lanes_k, poses[cands[uc[retry]]],
-                                                          offsets[retry])
+                above, adec, (rows, sol) = above_envelope(
+                    site, scenario, k, face_lanes_k, poses[cands[uc[retry]]], offsets[retry]
+                )
                 acc_ok[retry[above]] = True
                 above_dec[retry[adec]] = True
                 blk["up"][0].append(retry[rows])
@@ -207,8 +215,11 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
 
             def cat(key, blk=blk):
                 rows, sol = blk[key]
-                return ((np.concatenate(rows), np.concatenate(sol)) if rows
-                        else (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)))
+                return (
+                    (np.concatenate(rows), np.concatenate(sol))
+                    if rows
+                    else (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+                )
 
             b_blk, a_blk, above_blk = cat("b"), cat("a"), cat("up")
             done = boom_ok & acc_ok
@@ -218,14 +229,19 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
                     continue
                 owner = inv[sel]
                 if restricted:
-                    kw = dict(boom_pairs=_expand(owner, b_blk), access_pairs=_expand(owner, a_blk),
-                              boom_known=boom_ok[owner], access_known=acc_ok[owner])
+                    kw = dict(
+                        boom_pairs=_expand(owner, b_blk),
+                        access_pairs=_expand(owner, a_blk),
+                        boom_known=boom_ok[owner],
+                        access_known=acc_ok[owner],
+                    )
                     if above_dec[owner].all():
                         kw["above_pairs"] = _expand(owner, above_blk)
                 else:
                     kw = {}
-                ok, _ = strokes_clear(site, scenario, k, poses[cands[ci[rest]]], pts[li[rest], 0],
-                                      pts[li[rest], -1], **kw)
+                ok, _ = strokes_clear(
+                    site, scenario, k, poses[cands[ci[rest]]], pts[li[rest], 0], pts[li[rest], -1], **kw
+                )
                 keep[rest[~ok]] = False
         w_cand.append(cands[ci[keep]])
         w_lane.append(lane_arr[li[keep]])
@@ -237,7 +253,7 @@ def build_reach_table(scenario: Scenario, lanes: list[Lane], poses: np.ndarray, 
             lane = int(lane_arr[j])
             ok_rows = []
             for b0 in range(0, len(cands), block):
-                cb = cands[b0:b0 + block]
+                cb = cands[b0 : b0 + block]
                 code = model.check(poses[cb][:, None, :], pts[j][None], panel.normal)
                 ok_rows.append(code == 0)
             ok = np.concatenate(ok_rows, axis=0)

@@ -100,8 +100,9 @@ def swing_clear(site: SiteModel, scenario: Scenario, poses: np.ndarray) -> tuple
     return site.clear(piv[:, None, :], radius)
 
 
-def swing_paths_clear(site: SiteModel, scenario: Scenario, pose: np.ndarray, panel_index: int,
-                      points: np.ndarray) -> np.ndarray:
+def swing_paths_clear(
+    site: SiteModel, scenario: Scenario, pose: np.ndarray, panel_index: int, points: np.ndarray
+) -> np.ndarray:
     """(N,) bool: from base ``pose`` (3,), the turn at the shortest extension from stowed onto the ray to
     the standoff of each face point (N, 3) is clear, checked as the joint move it is.
 
@@ -114,14 +115,18 @@ def swing_paths_clear(site: SiteModel, scenario: Scenario, pose: np.ndarray, pan
     r = scenario.robot
     e_min = float(r.extension_limits[0])
     pts = np.atleast_2d(np.asarray(points, dtype=float))
-    s, _ = aim(np.broadcast_to(np.asarray(pose, dtype=float), pts.shape), pts, scenario.panels[panel_index], r)
+    s, _ = aim(
+        np.broadcast_to(np.asarray(pose, dtype=float), pts.shape), pts, scenario.panels[panel_index], r
+    )
     q = inverse(np.asarray(pose, dtype=float), s, r)
     q[:, 2] = e_min
     stub = np.clip(air_servo(q, r, float(scenario.site.gravity)), r.joint_lower, r.joint_upper)
     stow = timing.stow_q(r)
     chk = MoveChecker(site, pose, [panel_index])
     rows, ends, ranges, n = [], [], [], 0
-    inside = np.all((stub >= np.asarray(r.joint_lower) - 1e-9) & (stub <= np.asarray(r.joint_upper) + 1e-9), axis=1)
+    inside = np.all(
+        (stub >= np.asarray(r.joint_lower) - 1e-9) & (stub <= np.asarray(r.joint_upper) + 1e-9), axis=1
+    )
     tips = chk.tips(np.vstack([stow[None], stub]))
     resolved = np.ones(len(stub), dtype=bool)
     for i, q_stub in enumerate(stub):
@@ -137,8 +142,9 @@ def swing_paths_clear(site: SiteModel, scenario: Scenario, pose: np.ndarray, pan
     return np.array([bool(ok_all[a:b].all()) for a, b in ranges]) & inside & resolved
 
 
-def lane_pad_cells(site: SiteModel, scenario: Scenario, lanes: list[Lane], params: list[np.ndarray]
-                   ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def lane_pad_cells(
+    site: SiteModel, scenario: Scenario, lanes: list[Lane], params: list[np.ndarray]
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Per lane, which cells (between consecutive samples) the seated pad keeps clear.
 
     The pad square centred on the stroke, swept over a cell and out along the face normal to the
@@ -163,8 +169,16 @@ def lane_pad_cells(site: SiteModel, scenario: Scenario, lanes: list[Lane], param
                 corners += [base, base + s_off * panel.normal]
         return np.stack(corners, axis=1)  # (N, 8, 3)
 
-    whole_shapes = np.stack([boxes(scenario.panels[ln.panel], ln.offset, p[:1], p[-1:])[0]
-                             for ln, p in zip(lanes, params, strict=True)]) if lanes else np.zeros((0, 8, 3))
+    whole_shapes = (
+        np.stack(
+            [
+                boxes(scenario.panels[ln.panel], ln.offset, p[:1], p[-1:])[0]
+                for ln, p in zip(lanes, params, strict=True)
+            ]
+        )
+        if lanes
+        else np.zeros((0, 8, 3))
+    )
     own = np.array([ln.panel for ln in lanes], dtype=np.int64)
     ok_whole, cul_whole = site.clear(whole_shapes, 0.0, own=own)
     ok_out, cul_out = [], []
@@ -188,8 +202,14 @@ def outer_ends(panel: Panel, lanes: list[Lane], axis: str) -> np.ndarray:
     return np.stack([face_point(panel, axis, o, a) for o in (lo, hi) for a in (-half, half)])
 
 
-def envelope_clear(site: SiteModel, scenario: Scenario, panel_index: int, lanes: list[Lane],
-                   poses: np.ndarray, offsets: np.ndarray | None = None):
+def envelope_clear(
+    site: SiteModel,
+    scenario: Scenario,
+    panel_index: int,
+    lanes: list[Lane],
+    poses: np.ndarray,
+    offsets: np.ndarray | None = None,
+):
     """Every stroke of a face at once, from each base pose (C, 3): clear and accessible at its ends?
 
     Two shapes per pose: the hull of the pivot and the outer lanes' ends and standoffs (swept by
@@ -209,8 +229,9 @@ def envelope_clear(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
     n = len(poses)
     offsets = _offsets(lanes, n, offsets)
     half = lanes[0].half_length
-    ends = face_point(panel, scenario.mission.stroke_axis, offsets[:, [0, 0, 1, 1]],
-                      np.array([-half, half, -half, half]))  # (n, 4, 3)
+    ends = face_point(
+        panel, scenario.mission.stroke_axis, offsets[:, [0, 0, 1, 1]], np.array([-half, half, -half, half])
+    )  # (n, 4, 3)
     piv = pivot_position(poses, r)
     offs = standoff(ends, panel)
     boom = np.concatenate([piv[:, None, :], ends, offs], axis=1)
@@ -243,8 +264,14 @@ def envelope_clear(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
     return boom_ok, ray_ok, decided, (idx[b_rows], b_sol), (idx[a_rows], a_sol)
 
 
-def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes: list[Lane],
-                   poses: np.ndarray, offsets: np.ndarray | None = None):
+def above_envelope(
+    site: SiteModel,
+    scenario: Scenario,
+    panel_index: int,
+    lanes: list[Lane],
+    poses: np.ndarray,
+    offsets: np.ndarray | None = None,
+):
     """The access from above to every stroke end of a face at once, from each base pose (C, 3).
 
     The stroke ends lie on two edges of the face's lane rectangle. Along each edge the aimed
@@ -287,7 +314,10 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
         # how far pitch and extension stray from the chords between samples (pitch either way; the
         # extension, convex along a straight edge, only inward)
         m_th = np.abs(q_mid[..., 1] - 0.5 * (q[:, :-1, 1] + q[:, 1:, 1])).max(axis=1, initial=0.0) + 1e-4
-        m_e = np.maximum(0.5 * (q[:, :-1, 2] + q[:, 1:, 2]) - q_mid[..., 2], 0.0).max(axis=1, initial=0.0) + 1e-3
+        m_e = (
+            np.maximum(0.5 * (q[:, :-1, 2] + q[:, 1:, 2]) - q_mid[..., 2], 0.0).max(axis=1, initial=0.0)
+            + 1e-3
+        )
         th = q[..., 1]
         t_lo = th - m_th[:, None]
         t_top = np.maximum(np.minimum(th + ABOVE_ANGLE, top_limit), th) + m_th[:, None]
@@ -311,30 +341,46 @@ def above_envelope(site: SiteModel, scenario: Scenario, panel_index: int, lanes:
             return (piv[:, None, None, :] + (radius[..., None] * f)[..., None] * d).reshape(n, -1, 3)
 
         wedge = np.concatenate([piv[:, None, :], column(t_lo, t_top, 4, e)], axis=1)
-        band = np.concatenate([column(t_lo, t_top, 3, np.maximum(e - m_e[:, None], 0.0), scale=False),
-                               column(t_lo, t_top, 3, e)], axis=1)
+        band = np.concatenate(
+            [
+                column(t_lo, t_top, 3, np.maximum(e - m_e[:, None], 0.0), scale=False),
+                column(t_lo, t_top, 3, e),
+            ],
+            axis=1,
+        )
         raised = np.concatenate([piv[:, None, :], column(t_top - 2.0 * m_th[:, None], t_top, 2, e)], axis=1)
         idx = np.flatnonzero(decided)  # every hull of every decided pose: its blockers restrict the strokes
         for shape, radius in ((wedge, boom_r), (band, acc_r), (raised, acc_r)):
             if not len(idx):
                 break
-            good, _, (rows, sol) = site.clear(shape[idx], radius, own=np.full(len(idx), panel_index),
-                                               blockers=True)
+            good, _, (rows, sol) = site.clear(
+                shape[idx], radius, own=np.full(len(idx), panel_index), blockers=True
+            )
             ok[idx[~good]] = False
             rows_all.append(idx[rows])
             sol_all.append(sol)
     ok &= decided
     cat = np.concatenate
-    blockers = (cat(rows_all) if rows_all else np.zeros(0, dtype=np.int64),
-                cat(sol_all) if sol_all else np.zeros(0, dtype=np.int64))
+    blockers = (
+        cat(rows_all) if rows_all else np.zeros(0, dtype=np.int64),
+        cat(sol_all) if sol_all else np.zeros(0, dtype=np.int64),
+    )
     return ok, decided, blockers
 
 
-def strokes_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
-                  t0: np.ndarray, t1: np.ndarray, boom_pairs: tuple | None = None,
-                  access_pairs: tuple | None = None, above_pairs: tuple | None = None,
-                  boom_known: np.ndarray | None = None, access_known: np.ndarray | None = None
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def strokes_clear(
+    site: SiteModel,
+    scenario: Scenario,
+    panel_index: int,
+    poses: np.ndarray,
+    t0: np.ndarray,
+    t1: np.ndarray,
+    boom_pairs: tuple | None = None,
+    access_pairs: tuple | None = None,
+    above_pairs: tuple | None = None,
+    boom_known: np.ndarray | None = None,
+    access_known: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """(N,) bool: the stroke ``t0 -> t1`` (N, 3) is clear from base pose (N, 3), its ends accessible.
 
     Boom pyramid ``P; T0 T1 S1 S0`` swept by ``boom_radius``, then the access capsules ``P S0`` and
@@ -355,14 +401,23 @@ def strokes_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: 
     own = np.full(n, panel_index)
     pyr = np.stack([piv, t0, t1, s1, s0], axis=1)
     ok, cul = site.clear(pyr, r.boom_radius, own=own, pairs=boom_pairs)
-    ok &= ~(c0 | c1 | cm) & (_segment_distance(piv, standoff(t0, panel), standoff(t1, panel))
-                             >= r.extension_limits[0] + ENVELOPE_ANGLE)
+    ok &= ~(c0 | c1 | cm) & (
+        _segment_distance(piv, standoff(t0, panel), standoff(t1, panel))
+        >= r.extension_limits[0] + ENVELOPE_ANGLE
+    )
     for t in (t0, t1):
         idx = np.flatnonzero(ok if access_known is None else ok & ~access_known)
         if not len(idx):
             continue
-        ok_a, cul_a = access_clear(site, scenario, panel_index, poses[idx], t[idx],
-                                   pairs=_subset(access_pairs, idx, n), above_pairs=_subset(above_pairs, idx, n))
+        ok_a, cul_a = access_clear(
+            site,
+            scenario,
+            panel_index,
+            poses[idx],
+            t[idx],
+            pairs=_subset(access_pairs, idx, n),
+            above_pairs=_subset(above_pairs, idx, n),
+        )
         ok[idx] = ok_a
         cul[idx] = cul_a
     return ok, cul
@@ -421,7 +476,9 @@ def above_shapes(poses: np.ndarray, aimed: np.ndarray, robot) -> tuple[np.ndarra
     e = q[:, 2]
     step = (top - q[:, 1]) / 4.0
     arc = []
-    angles = [(q[:, 1], e)] + [(q[:, 1] + step * (j + 0.5), e / np.cos(0.5 * step)) for j in range(4)] + [(top, e)]
+    angles = (
+        [(q[:, 1], e)] + [(q[:, 1] + step * (j + 0.5), e / np.cos(0.5 * step)) for j in range(4)] + [(top, e)]
+    )
     for th, rad in angles:
         d = np.stack([np.cos(th) * np.cos(psi), np.cos(th) * np.sin(psi), np.sin(th)], axis=1)
         arc.append(piv + rad[:, None] * d)
@@ -429,9 +486,15 @@ def above_shapes(poses: np.ndarray, aimed: np.ndarray, robot) -> tuple[np.ndarra
     return (np.concatenate([piv[:, None, :], arc], axis=1), arc, np.stack([piv, arc[:, -1]], axis=1))
 
 
-def access_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
-                 points: np.ndarray, pairs: tuple | None = None, above_pairs: tuple | None = None
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def access_clear(
+    site: SiteModel,
+    scenario: Scenario,
+    panel_index: int,
+    poses: np.ndarray,
+    points: np.ndarray,
+    pairs: tuple | None = None,
+    above_pairs: tuple | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """(N,) bool: a clear access move from stowed reaches the aimed standoff of face ``points`` (N, 3)
     from base ``poses`` (N, 3), and leaves it the reverse way.
 
@@ -468,24 +531,36 @@ def access_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: n
         boom_r = r.boom_radius + RAY_DEVIATION + 0.5 * SAMPLE_GAP
         ok_a = np.ones(len(rest), dtype=bool)
         sub = _subset(above_pairs, rest, len(poses))
-        for shape, radius in ((sector, boom_r), (arc, access_radius(scenario)), (ray, access_radius(scenario))):
+        for shape, radius in (
+            (sector, boom_r),
+            (arc, access_radius(scenario)),
+            (ray, access_radius(scenario)),
+        ):
             idx = np.flatnonzero(ok_a)
             if len(idx):
-                ok_a[idx] = site.clear(shape[idx], radius, own=own[rest][idx],
-                                       pairs=_subset(sub, idx, len(rest)))[0]
+                ok_a[idx] = site.clear(
+                    shape[idx], radius, own=own[rest][idx], pairs=_subset(sub, idx, len(rest))
+                )[0]
         ok[rest] = ok_a
     return ok, np.where(ok, NONE, cul)
 
 
-def points_accessible(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray,
-                      points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def points_accessible(
+    site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray, points: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """(N,) bool: an access move from stowed reaches the aimed standoff of ``points`` (N, 3) from base
     ``poses`` (N, 3) (:func:`access_clear`)."""
     return access_clear(site, scenario, panel_index, poses, points)
 
 
-def cells_clear(site: SiteModel, scenario: Scenario, panel_index: int, poses: np.ndarray, points: np.ndarray,
-                cells: np.ndarray) -> np.ndarray:
+def cells_clear(
+    site: SiteModel,
+    scenario: Scenario,
+    panel_index: int,
+    poses: np.ndarray,
+    points: np.ndarray,
+    cells: np.ndarray,
+) -> np.ndarray:
     """Clearance of candidates along one lane, cell by cell (for lanes that are not clear whole).
 
     Args:

@@ -153,7 +153,9 @@ def path_time(q_from: Sequence[float], waypoints: Sequence[Sequence[float]], rob
     return t
 
 
-def stow_waypoints(q_from: Sequence[float], robot: RobotParams, base_pose=None, site=None) -> list[np.ndarray]:
+def stow_waypoints(
+    q_from: Sequence[float], robot: RobotParams, base_pose=None, site=None
+) -> list[np.ndarray]:
     """Waypoints of the stow from ``q_from`` (servo joints): retract the extension, then return yaw and
     pitch; with ``site`` (collision model or scenario) and ``base_pose``, when those two moves are not
     clear, the clear move of :func:`planner.boompath.boom_waypoints` instead."""
@@ -171,7 +173,9 @@ def stow_waypoints(q_from: Sequence[float], robot: RobotParams, base_pose=None, 
     return boom_waypoints(base_pose, q0, stow, model)
 
 
-def deploy_waypoints(q_to: Sequence[float], robot: RobotParams, base_pose=None, site=None) -> list[np.ndarray]:
+def deploy_waypoints(
+    q_to: Sequence[float], robot: RobotParams, base_pose=None, site=None
+) -> list[np.ndarray]:
     """Waypoints of the deploy from the stowed boom to ``q_to`` (servo joints; clear ones with ``site``)."""
     if base_pose is None or site is None:
         return [np.asarray(q_to, dtype=float)]

@@ -453,7 +453,8 @@ def _check_drives(plan: dict, faces: dict, stances: dict, robot: dict, mission: 
         return bool(np.all((corners[..., 0] >= xmin) & (corners[..., 0] <= xmax)
                            & (corners[..., 1] >= ymin) & (corners[..., 1] <= ymax)))
 
-    clear = _FootprintClearance(doc_faces=faces, site=site, robot=robot, mission=mission, start=pose_of["start"])
+    clear = _FootprintClearance(doc_faces=faces, site=site, robot=robot, mission=mission,
+                                start=pose_of["start"])
     total = 0.0
     for d in legs:
         path = np.asarray(d["path"], dtype=float)
@@ -512,8 +513,8 @@ class _FootprintClearance:
         near = np.hypot(poses[:, 0] - self.start[0], poses[:, 1] - self.start[1]) <= self.radius + 1e-6
         ok = near & (d >= min(self.c, self.start_d) * 0.999 - 1e-6)
         bad = np.flatnonzero(low & ~ok)
-        assert not len(bad), (f"{name}: the footprint at entry {int(bad[0])} is {d[bad[0]]:.4f} m from a solid "
-                              f"(clearance {self.c} m)")
+        assert not len(bad), (f"{name}: the footprint at entry {int(bad[0])} is {d[bad[0]]:.4f} m from a "
+                              f"solid (clearance {self.c} m)")
 
 
 def check_plan(plan: dict, doc: dict, *, allow_uncovered: bool = True) -> dict[str, float]:

@@ -131,7 +131,9 @@ def site_solids(doc: dict, faces: dict) -> list:
     """The solids of the spec from a scenario document and its faces (``spec_checker.faces_of``)."""
     out: list = []
     for pid, f in faces.items():
-        corners = np.array([f.c + su * f.w / 2 * f.u + sv * f.h / 2 * f.v for su in (-1, 1) for sv in (-1, 1)])
+        corners = np.array(
+            [f.c + su * f.w / 2 * f.u + sv * f.h / 2 * f.v for su in (-1, 1) for sv in (-1, 1)]
+        )
         pts = [corners]
         nxy = f.n[:2]
         if np.hypot(*nxy) > 1e-12:
@@ -157,9 +159,10 @@ def _near(solids, lo, hi, reach):
     return out
 
 
-def check_stroke_clearance(kid: str, pivot: np.ndarray, points: np.ndarray, face, solids: list,
-                           robot: dict, mission: dict) -> None:
-    """Boom and pad of one stroke, at its sample ``points`` (S, 3), from ``pivot`` (3,): raises AssertionError."""
+def check_stroke_clearance(
+    kid: str, pivot: np.ndarray, points: np.ndarray, face, solids: list, robot: dict, mission: dict
+) -> None:
+    """Boom and pad of one stroke at its sample ``points`` (S, 3) from ``pivot`` (3,); raises if not clear."""
     rb = float(robot.get("boom_radius", 0.05))
     c = float(mission.get("clearance", 0.05))
     pad = float(robot["pad_width"])
@@ -169,7 +172,9 @@ def check_stroke_clearance(kid: str, pivot: np.ndarray, points: np.ndarray, face
     boom = pivot[None, None, :] + t[None, :, None] * (points[:, None, :] - pivot[None, None, :])  # (S, B, 3)
     flat = boom.reshape(-1, 3)
     lo, hi = flat.min(axis=0), flat.max(axis=0)
-    assert flat[:, 2].min() - rb >= c - TOL, f"{kid}: the boom comes within {flat[:, 2].min() - rb:.4f} m of the ground"
+    assert flat[:, 2].min() - rb >= c - TOL, (
+        f"{kid}: the boom comes within {flat[:, 2].min() - rb:.4f} m of the ground"
+    )
     height = (flat - face.c) @ face.n  # the axis's height over the own face plane
     for s in _near(solids, lo, hi, rb + c):
         d = s.distance(flat, upto=rb + c)
@@ -177,7 +182,8 @@ def check_stroke_clearance(kid: str, pivot: np.ndarray, points: np.ndarray, face
             d = np.where((height >= -TOL) & (height <= rb + c), np.inf, d)
         worst = float(d.min())
         assert worst - rb >= c - TOL, (
-            f"{kid}: the boom passes {worst - rb:.4f} m from {s.name} (clearance {c} m)")
+            f"{kid}: the boom passes {worst - rb:.4f} m from {s.name} (clearance {c} m)"
+        )
     # the pad seated on the face, a 5 x 5 grid of the square
     g = np.linspace(-pad / 2, pad / 2, 5)
     sq = np.array([a * face.u + b * face.v for a in g for b in g])
@@ -206,5 +212,11 @@ def footprint_clearance(polygons, solids_2d, flat_2d) -> tuple[np.ndarray, np.nd
     return d, hit
 
 
-__all__ = ["BOOM_STEP", "ConvexSolid", "PrismSolid", "check_stroke_clearance", "footprint_clearance",
-           "site_solids"]
+__all__ = [
+    "BOOM_STEP",
+    "ConvexSolid",
+    "PrismSolid",
+    "check_stroke_clearance",
+    "footprint_clearance",
+    "site_solids",
+]

@@ -32,8 +32,9 @@ HEADINGS = 16
 BATCH = 48
 
 
-def free_poses(doc: dict, faces: dict, robot: dict, mission: dict, step: float = STEP,
-               headings: int = HEADINGS) -> np.ndarray:
+def free_poses(
+    doc: dict, faces: dict, robot: dict, mission: dict, step: float = STEP, headings: int = HEADINGS
+) -> np.ndarray:
     """(M, 3) base poses on a grid over the site whose footprint keeps the clearance (see module doc)."""
     b = doc["site"]["bounds"]
     xs = np.arange(b["x"][0], b["x"][1] + 1e-9, step)
@@ -41,16 +42,27 @@ def free_poses(doc: dict, faces: dict, robot: dict, mission: dict, step: float =
     out = []
     c = float(mission.get("clearance", 0.05))
     solids = [f.ground() for f in faces.values()]
-    solids += [shapely.Polygon(k["polygon"]) for k in doc["site"].get("keep_out", []) or []
-               if float(k.get("height", 0.0)) > 0.0]
-    flat = [shapely.Polygon(k["polygon"]) for k in doc["site"].get("keep_out", []) or []
-            if not float(k.get("height", 0.0)) > 0.0]
+    solids += [
+        shapely.Polygon(k["polygon"])
+        for k in doc["site"].get("keep_out", []) or []
+        if float(k.get("height", 0.0)) > 0.0
+    ]
+    flat = [
+        shapely.Polygon(k["polygon"])
+        for k in doc["site"].get("keep_out", []) or []
+        if not float(k.get("height", 0.0)) > 0.0
+    ]
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     for yaw in np.arange(headings) * 2 * math.pi / headings:
         poses = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, yaw)], axis=1)
         corners = rover_polygons(poses, robot["footprint"])
-        inside = np.all((corners[..., 0] >= b["x"][0]) & (corners[..., 0] <= b["x"][1])
-                        & (corners[..., 1] >= b["y"][0]) & (corners[..., 1] <= b["y"][1]), axis=1)
+        inside = np.all(
+            (corners[..., 0] >= b["x"][0])
+            & (corners[..., 0] <= b["x"][1])
+            & (corners[..., 1] >= b["y"][0])
+            & (corners[..., 1] <= b["y"][1]),
+            axis=1,
+        )
         poses, corners = poses[inside], corners[inside]
         d, hit = footprint_clearance(shapely.polygons(corners), solids, flat)
         out.append(poses[(d >= c) & ~hit])
@@ -77,8 +89,9 @@ def _ik(poses: np.ndarray, p: np.ndarray, robot: dict) -> tuple[np.ndarray, np.n
     return np.stack([yaw, np.arctan2(r[:, 2], h), np.hypot(h, r[:, 2])], 1), piv
 
 
-def _booms_clear(pivots: np.ndarray, p: np.ndarray, face, solids: list, robot: dict, mission: dict
-                 ) -> np.ndarray:
+def _booms_clear(
+    pivots: np.ndarray, p: np.ndarray, face, solids: list, robot: dict, mission: dict
+) -> np.ndarray:
     """(N,) bool: the boom from each pivot (N, 3) to ``p`` keeps the clearance (as ``spec_clearance``)."""
     rb = float(robot.get("boom_radius", 0.05))
     c = float(mission.get("clearance", 0.05))
@@ -100,8 +113,9 @@ def _booms_clear(pivots: np.ndarray, p: np.ndarray, face, solids: list, robot: d
     return ok
 
 
-def reached_clear(face, points: np.ndarray, poses: np.ndarray, solids: list, robot: dict, mission: dict,
-                  g: float) -> np.ndarray:
+def reached_clear(
+    face, points: np.ndarray, poses: np.ndarray, solids: list, robot: dict, mission: dict, g: float
+) -> np.ndarray:
     """(P,) bool: each point has a pose among ``poses`` that reaches it and keeps the boom and pad clear."""
     ylo, yhi = np.radians(robot["yaw_limits_deg"])
     plo, phi = np.radians(robot["pitch_limits_deg"])
@@ -116,13 +130,15 @@ def reached_clear(face, points: np.ndarray, poses: np.ndarray, solids: list, rob
         ok &= ang <= amax
         for yaw in np.unique(poses[ok, 2]):
             sel = np.flatnonzero(ok & (poses[:, 2] == yaw))
-            ok[sel] &= cop_margin(yaw, q[sel], face.n, mission["force"], robot, g) >= robot["stability_margin"]
+            ok[sel] &= (
+                cop_margin(yaw, q[sel], face.n, mission["force"], robot, g) >= robot["stability_margin"]
+            )
         idx = np.flatnonzero(ok)
         if not len(idx) or not _pad_clear(p, face, solids, robot, mission):
             continue
         idx = idx[np.argsort(np.hypot(poses[idx, 0] - p[0], poses[idx, 1] - p[1]), kind="stable")]
         for b0 in range(0, len(idx), BATCH):
-            if _booms_clear(piv[idx[b0:b0 + BATCH]], p, face, solids, robot, mission).any():
+            if _booms_clear(piv[idx[b0 : b0 + BATCH]], p, face, solids, robot, mission).any():
                 out[i] = True
                 break
     return out

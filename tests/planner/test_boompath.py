@@ -51,7 +51,9 @@ def _violations(doc, sc, base, q0, waypoints, own_ids, step=0.005, near=0.4):
     def tip(qs):
         qa = _actual(base[2], qs, sc.robot, g)
         psi, th = base[2] + qa[0], qa[1]
-        return piv + qa[2] * np.array([math.cos(th) * math.cos(psi), math.cos(th) * math.sin(psi), math.sin(th)])
+        return piv + qa[2] * np.array(
+            [math.cos(th) * math.cos(psi), math.cos(th) * math.sin(psi), math.sin(th)]
+        )
 
     ends = [tip(np.asarray(q0, float)), tip(np.asarray(waypoints[-1], float))]
     bad = []
@@ -139,10 +141,26 @@ def test_benchtop_deploy_and_stow_go_around_the_board():
 
 def _row_scenario():
     """A low tilted row between the rover and a tall vertical blanket."""
-    row = [Panel(id=f"R-{k}", center=np.array([4.0, -3.3 + 2.2 * k, 0.6]), width=2.0, height=1.0,
-                 azimuth=math.pi, tilt=math.radians(30.0)) for k in range(4)]
-    wall = Panel(id="W", center=np.array([7.0, 0.0, 3.5]), width=6.0, height=6.0, azimuth=math.pi,
-                 tilt=math.pi / 2, structure_depth=0.3)
+    row = [
+        Panel(
+            id=f"R-{k}",
+            center=np.array([4.0, -3.3 + 2.2 * k, 0.6]),
+            width=2.0,
+            height=1.0,
+            azimuth=math.pi,
+            tilt=math.radians(30.0),
+        )
+        for k in range(4)
+    ]
+    wall = Panel(
+        id="W",
+        center=np.array([7.0, 0.0, 3.5]),
+        width=6.0,
+        height=6.0,
+        azimuth=math.pi,
+        tilt=math.pi / 2,
+        structure_depth=0.3,
+    )
     site = Site(bounds=((-6.0, 12.0), (-8.0, 8.0)), start=(0.0, 0.0, 0.0))
     sc = Scenario(name="row-wall", site=site, panels=tuple(row) + (wall,), robot=RobotParams())
     from test_plans import document_of

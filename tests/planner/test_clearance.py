@@ -39,8 +39,17 @@ def _site(seed: int) -> Scenario:
         tilt = float(rng.choice([0.0, rng.uniform(10, 80), 90.0]))
         h = rng.uniform(0.5, 3.0)
         c = np.array([*rng.uniform(-8, 8, 2), 0.5 * h * math.sin(math.radians(tilt)) + rng.uniform(0, 1.5)])
-        panels.append(Panel(f"P{k}", c, rng.uniform(0.5, 3.0), h, rng.uniform(-math.pi, math.pi), math.radians(tilt),
-                            float(rng.choice([0.0, 0.3, 0.8]))))
+        panels.append(
+            Panel(
+                f"P{k}",
+                c,
+                rng.uniform(0.5, 3.0),
+                h,
+                rng.uniform(-math.pi, math.pi),
+                math.radians(tilt),
+                float(rng.choice([0.0, 0.3, 0.8])),
+            )
+        )
     ko = (KeepOut("tall", np.array([[9.0, -3.0], [11.0, -3.0], [10.0, 0.5], [11.5, 2.0], [9.0, 2.5]]), 2.5),)
     site = Site(bounds=((-12.0, 14.0), (-12.0, 12.0)), start=(-11.0, -11.0, 0.0), keep_out=ko)
     return Scenario(name=f"clutter-{seed}", site=site, panels=tuple(panels))
@@ -52,8 +61,15 @@ def _oracle_distance(solids, points: np.ndarray, radius: float, own=()) -> float
     # dense sample of the hull: convex combinations of the vertices on a fine simplex-free grid
     rng = np.random.default_rng(0)
     w = rng.dirichlet(np.ones(len(pts)) * 0.3, size=3000)
-    sample = np.vstack([pts, w @ pts] + [pts[i] + t * (pts[j] - pts[i]) for i in range(len(pts))
-                                         for j in range(i + 1, len(pts)) for t in np.linspace(0, 1, 60)[1:-1, None]])
+    sample = np.vstack(
+        [pts, w @ pts]
+        + [
+            pts[i] + t * (pts[j] - pts[i])
+            for i in range(len(pts))
+            for j in range(i + 1, len(pts))
+            for t in np.linspace(0, 1, 60)[1:-1, None]
+        ]
+    )
     best = float(sample[:, 2].min()) - radius
     # exact pruning: a solid farther from the sample's centre than the sample's radius plus the best
     # distance so far cannot be closer (triangle inequality); nearest first
@@ -134,7 +150,9 @@ def test_footprint_keeps_the_clearance_from_solids_not_from_flat_keep_outs():
     chk = FootprintChecker(sc, solid_clearance=sc.mission.clearance)
     c = sc.mission.clearance
     rng = np.random.default_rng(5)
-    poses = np.column_stack([rng.uniform(-8, 30, 4000), rng.uniform(-8, 20, 4000), rng.uniform(-3.2, 3.2, 4000)])
+    poses = np.column_stack(
+        [rng.uniform(-8, 30, 4000), rng.uniform(-8, 20, 4000), rng.uniform(-3.2, 3.2, 4000)]
+    )
     got = chk.free(poses)
     exact = FootprintChecker(sc)
     solids = [shapely.Polygon(p.footprint) for p in sc.panels] + [shapely.Polygon(tall.polygon)]
@@ -144,7 +162,9 @@ def test_footprint_keeps_the_clearance_from_solids_not_from_flat_keep_outs():
         if ok:
             assert free0 and d > c - 1e-9  # free: the exact footprint is free and keeps the clearance
         elif free0 and d > c * math.sqrt(2.0) + 1e-9:
-            raise AssertionError(f"{pose}: refused at {d:.3f} m (the mitred growth costs at most c*(sqrt2-1))")
+            raise AssertionError(
+                f"{pose}: refused at {d:.3f} m (the mitred growth costs at most c*(sqrt2-1))"
+            )
     assert got.sum() > 500 and (~got).sum() > 500
 
 
@@ -172,7 +192,9 @@ def _random_pairs(seed: int):
     model = ReachModel(robot, sc.site.gravity, sc.mission.force)
     chk = plan_checker(sc)
     rng = np.random.default_rng(seed)
-    poses = np.column_stack([rng.uniform(-11, 13, 6000), rng.uniform(-11, 11, 6000), rng.uniform(-3.2, 3.2, 6000)])
+    poses = np.column_stack(
+        [rng.uniform(-11, 13, 6000), rng.uniform(-11, 11, 6000), rng.uniform(-3.2, 3.2, 6000)]
+    )
     poses = poses[chk.free(poses)]
     out = []
     for k in range(len(sc.panels)):
@@ -199,7 +221,9 @@ def test_face_envelopes_only_pass_what_every_stroke_passes(seed):
             rep = np.repeat(pose[None], len(pts), 0)
             if decided[j] and boom_ok[j]:
                 n_boom += 1
-                ok, _ = strokes_clear(site, sc, k, rep, pts[:, 0], pts[:, -1], access_known=np.ones(len(pts), bool))
+                ok, _ = strokes_clear(
+                    site, sc, k, rep, pts[:, 0], pts[:, -1], access_known=np.ones(len(pts), bool)
+                )
                 assert ok.all(), f"face {k}: the boom envelope passed, a stroke's pyramid does not"
             if (decided[j] and ray_ok[j]) or (above_dec[j] and above_ok[j]):
                 n_acc += 1
