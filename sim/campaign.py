@@ -340,7 +340,9 @@ class PoolBackend:
             for s in specs:
                 try:
                     futures[self.ex.submit(_pool_task, s)] = s
-                except BrokenProcessPool:  # a worker died while we were still submitting
+                except (BrokenProcessPool, OSError):
+                    # a worker died while we were still submitting (the pool then fails either as
+                    # broken or, replacing the dead worker, on its closed pipe)
                     broken = True
                     break
             for f in as_completed(futures):

@@ -1,7 +1,13 @@
 """A small slice of the force envelope (benchmarks/force_envelope.py): the cell geometry against plain
-trigonometry, and a few cells simulated against the issue's targets and the packaged map's verdict."""
+trigonometry, and a few cells simulated against the issue's targets and the measured map's verdict.
+
+The measured map (``data/envelope_map_measured.json``, from the full map of 2026-12-17: 986 cells, 680
+where force control holds) is not packaged as the planner's default (``control/envelope_map.json``):
+it would withdraw a third to a half of the shipped scenarios' strokes (see the README, *Status*).
+"""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +17,7 @@ from sim.stroke_trial import STROKE_LENGTH, Cell, cell_plan, cell_points, cell_r
 from wbc.params import RobotParams
 
 ROBOT = RobotParams()
+MEASURED = Path(__file__).resolve().parent / "data" / "envelope_map_measured.json"
 
 
 @pytest.mark.parametrize("e, p, t, d", [(5.0, 10.0, 90.0, "up"), (8.0, -10.0, 60.0, "down"),
@@ -49,10 +56,10 @@ def test_reachability_follows_the_planners_model():
     assert not cell_reachable(Cell(5.0, math.radians(-30), math.radians(90), "up"), ROBOT, 1.62)[0]
 
 
-#: cells the packaged map proves, one per regime: near horizontal at mid reach (friction jams the pad
+#: cells the measured map proves, one per regime: near horizontal at mid reach (friction jams the pad
 #: upward), a soft long boom reaching up (the first touch bounced), a short boom on a tilted face
-PROVEN = [Cell(5.0, math.radians(5), math.radians(90), "down"),
-          Cell(9.0, math.radians(20), math.radians(90), "up"),
+PROVEN = [Cell(5.0, math.radians(0), math.radians(90), "down"),
+          Cell(9.6, math.radians(20), math.radians(90), "up"),
           Cell(2.0, math.radians(10), math.radians(60), "horizontal")]
 
 
@@ -62,7 +69,7 @@ def _name(c):
 
 @pytest.mark.parametrize("cell", PROVEN, ids=_name)
 def test_a_proven_cell_holds_when_run_again(cell):
-    env = ForceEnvelope.load()
+    env = ForceEnvelope.load(MEASURED)
     assert env.proven(cell.extension, cell.pitch, cell.tilt, cell.direction, cell.force)
     r = run_cell(cell)
     assert r["outcome"] == "done" and r["contact_losses"] == 0
