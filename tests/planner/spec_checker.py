@@ -401,7 +401,10 @@ def _check_coverage(
     assert abs(s["covered_area"] - cov_total) <= 2e-3 * face_area, (
         f"covered_area {s['covered_area']} != {cov_total}"
     )
-    assert abs(s["covered_area"] - s["coverage"] * s["face_area"]) < 1e-4, "covered_area != coverage x area"
+    # coverage is written to 1e-6 (TOL of spec_clearance): times face_area that is up to 0.5e-6 x face_area
+    # [m^2] (2e-4 m^2 on 400 m^2), beyond a fixed 1e-4 m^2 on fields of more than 200 m^2
+    assert abs(s["covered_area"] - s["coverage"] * s["face_area"]) < 1e-4 + 0.5e-6 * s["face_area"], (
+        f"covered_area {s['covered_area']} != coverage {s['coverage']} x face_area {s['face_area']}")
     assert abs(s["coverage"] - cov_total / face_area) <= 2e-3, (
         f"coverage {s['coverage']} != {cov_total / face_area}"
     )
