@@ -14,9 +14,9 @@ to the boom, keeps ``mission.clearance`` from the site's solids and the ground
    there, extend along the target's ray. The planner assigns a stroke to a stance only when the
    ray move to both its ends is clear (:mod:`planner.strokeclear`), so a move between two planned
    strokes, or from and to stowed, always has this way;
-3. RRT-Connect (OMPL) in the 3-D real vector space ``[yaw, pitch, ext]`` inside the joint limits,
-   the collision model as validity checker, seeded and stopped after a fixed number of
-   iterations (deterministic), then shortcut;
+3. RRT-Connect (OMPL, :mod:`planner.boomrrt`) in the 3-D real vector space ``[yaw, pitch, ext]``
+   inside the joint limits, the collision model as validity checker, seeded and stopped after a
+   fixed number of iterations (deterministic), then shortcut;
 4. otherwise :class:`BoomPathError` (never the blocked direct line).
 
 Checking a joint line: it is sampled so that no point of the boom or pad moves more than
@@ -38,6 +38,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from control.errors import LunarsweepError
+from planner.boomrrt import rrt_connect
 from planner.boomshape import air_actual, air_pad, air_servo, boom_points
 from planner.clearance import SiteModel
 
@@ -66,12 +67,6 @@ HULL_EPS = 0.05
 DETOURS = (0.5, -0.5, 1.0, -1.0, 1.5, -1.5)
 #: most samples of one joint move
 MAX_MOVE_SAMPLES = 20_000
-#: RRT-Connect: iteration cap, range [rad or m], motion validation step [rad or m]
-RRT_ITERATIONS = 1000
-RRT_RANGE = 0.5
-RRT_RESOLUTION = 0.05
-#: seed of the RRT-Connect search (the same move always gives the same path)
-RRT_SEED = 12345
 
 
 class BoomPathError(LunarsweepError):
@@ -537,7 +532,7 @@ def boom_waypoints(
     for wp in cands:
         if chk.path_clear(qa, wp):
             return [np.asarray(w, dtype=float) for w in wp]
-    wp = _rrt(chk, qa, qb)
+    wp = rrt_connect(chk, qa, qb)
     if wp is not None:
         return wp
     try:
@@ -550,63 +545,6 @@ def boom_waypoints(
         f"base pose {np.round(np.asarray(base_pose, float), 3).tolist()}: the direct move "
         f"meets {what}, and no detour or searched path is clear"
     )
-
-
-def _rrt(chk: MoveChecker, qa: np.ndarray, qb: np.ndarray) -> list[np.ndarray] | None:
-    """Seeded RRT-Connect in servo joint space, then a greedy shortcut; None when nothing is found."""
-    import ompl.base as ob
-    import ompl.geometric as og
-    import ompl.util as ou
-
-    ou.setLogLevel(ou.LOG_NONE)
-    ou.RNG.setSeed(RRT_SEED)
-    space = ob.RealVectorStateSpace(3)
-    b = ob.RealVectorBounds(3)
-    for i in range(3):
-        b.setLow(i, float(chk.lo[i]))
-        b.setHigh(i, float(chk.hi[i]))
-    space.setBounds(b)
-    si = ob.SpaceInformation(space)
-
-    def valid(s) -> bool:
-        return bool(chk.configs_clear(np.array([[s[0], s[1], s[2]]]))[0][0])
-
-    si.setStateValidityChecker(valid)
-    space.setup()
-    space.setLongestValidSegmentFraction(min(1.0, RRT_RESOLUTION / space.getMaximumExtent()))
-    si.setup()
-    start, goal = space.allocState(), space.allocState()
-    for i in range(3):
-        start[i], goal[i] = float(qa[i]), float(qb[i])
-    pdef = ob.ProblemDefinition(si)
-    pdef.setStartAndGoalStates(start, goal, 1e-9)
-    planner = og.RRTConnect(si)
-    planner.setRange(RRT_RANGE)
-    planner.setProblemDefinition(pdef)
-    planner.setup()
-    count = [0]
-
-    def stop() -> bool:
-        count[0] += 1
-        return count[0] > RRT_ITERATIONS
-
-    planner.solve(ob.PlannerTerminationCondition(stop))
-    if not pdef.hasExactSolution():
-        return None
-    path = pdef.getSolutionPath()
-    pts = [np.array([path.getState(i)[j] for j in range(3)]) for i in range(path.getStateCount())]
-    pts[0], pts[-1] = qa.copy(), qb.copy()
-    # greedy shortcut, then the exact (fine) check of every leg
-    out, i = [pts[0]], 0
-    while i < len(pts) - 1:
-        j = len(pts) - 1
-        while j > i + 1 and not chk.path_clear(pts[i], [pts[j]]):
-            j -= 1
-        out.append(pts[j])
-        i = j
-    if not chk.path_clear(qa, out[1:]):
-        return None
-    return out[1:]
 
 
 __all__ = [

@@ -22,12 +22,11 @@ from scipy.spatial import cKDTree
 
 from planner.clearance import SiteModel
 from planner.coverage import Lane, face_point, sample_params
+from planner.faceenvelope import above_envelope, envelope_clear
 from planner.field import Scenario
 from planner.reach import ReachModel
 from planner.strokeclear import (
-    above_envelope,
     cells_clear,
-    envelope_clear,
     lane_pad_cells,
     strokes_clear,
     swing_clear,

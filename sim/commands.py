@@ -163,6 +163,9 @@ def simulate_command(
 def _report(m: dict, out: Path) -> None:
     rms = m.get("rms_force_error")
     rms_s = "n/a" if rms is None else f"{rms:.3f} N"
+    after = m.get("rms_force_error_after_contact")
+    if after is not None:
+        rms_s += f" over the sweeps, {after:.3f} N after initial contact"
     print(
         f"simulated {m['strokes_run']}/{m['strokes_planned']} strokes in {m['mission_time']:.0f} s "
         "of mission time "

@@ -20,14 +20,13 @@ from test_plans import document_of
 from planner.clearance import GROUND, SiteModel
 from planner.collision import FootprintChecker, plan_checker
 from planner.coverage import face_lanes
+from planner.faceenvelope import above_envelope, envelope_clear
 from planner.field import KeepOut, Panel, Scenario, Site
 from planner.fieldgen import grid_field
 from planner.reach import ReachModel
 from planner.reachtable import lane_points
 from planner.strokeclear import (
-    above_envelope,
     access_clear,
-    envelope_clear,
     strokes_clear,
 )
 
