@@ -130,6 +130,7 @@ class StrokeController:
         self._phase = self.machine.phase
         self._travel = 0.0  # [m] normal travel since the phase began, + toward the face
         self._v_n_cmd = 0.0  # [m/s] v_n of the last command
+        self._liftoff_at: tuple[float, float] | None = None  # (s, lateral) where a lift-off began
         self._achieved_n: float | None = None  # [m/s] what the WBC reported for the last command
         self._t: float | None = None
         self._tip_time: float | None = None  # capture time of the last vision estimate observed
@@ -295,6 +296,8 @@ class StrokeController:
                 self._close_sweep(t)
         elif phase == LIFTOFF:
             v_n = -cfg.liftoff_speed
+            if boom is not None and boom.t is not None and self._soft(k_eq):
+                v_t, v_l = self._liftoff_hold()
         elif phase == RETRACT:
             v_n = -cfg.retract_speed
         if boom is not None and boom.t is not None and not self.machine.finished:
@@ -381,6 +384,19 @@ class StrokeController:
         # pad back against its friction, which would have to reverse at the sweep start)
         return min(max(-k * min(s - s0, 0.0), -cap), cap), min(max(-k * lat, -cap), cap)
 
+    def _liftoff_hold(self) -> tuple[float, float]:
+        """In-plane hold of the pad where its lift-off began, from the observer's pad position, while a
+        soft boom unloads: its bending relaxes along the face as well as off it, and friction lets go
+        only as the force falls, so without a hold the pad slides along the face (7.2 m boom at the
+        foot of a wall: 19 cm in 3 s, past the face's lower edge). Gain and cap as :meth:`_settle_hold`."""
+        s, lat, _h = self.stroke.coordinates(self.boom.tip())
+        if self._liftoff_at is None:
+            self._liftoff_at = (float(s), float(lat))
+        s0, l0 = self._liftoff_at
+        cap = 2.0 * self.stroke.speed
+        k = self.soft.hold_gain
+        return min(max(-k * (s - s0), -cap), cap), min(max(-k * (lat - l0), -cap), cap)
+
     def _close_sweep(self, t: float) -> None:
         """Pause the tangential reference and close the current sweep segment."""
         if self.tangential.running:
@@ -396,6 +412,7 @@ class StrokeController:
 
     def _on_enter(self, t: float, phase: Phase) -> None:
         self._travel = 0.0
+        self._liftoff_at = None  # (s, lateral) where a lift-off began (:meth:`_liftoff_hold`)
         if phase not in (Phase.SETTLE, Phase.SWEEP):
             self.shear.reset()  # out of contact (or force unknown): the next contact starts afresh
             self.push.reset()

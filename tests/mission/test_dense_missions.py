@@ -114,18 +114,7 @@ def test_the_slice_is_a_valid_plan_with_two_strokes_per_aisle(name):
     assert len(bands) >= want, bands
 
 
-#: the run's failures found here (strict xfail: a fix turns them into passes, then this table shrinks)
-WALL_TOUCH = ("sim gap: on wall_behind_row's slice (S002, WALL strokes K0024, K0025) the boom's cylinder "
-              "touches WALL's supports during K0025's lift-off (t = 405.4 s, 0.2 mm, 3.2 N): the downward "
-              "stroke ends with the pad centre on the face's lower edge (z = 0.5 m); the pad leaves the face "
-              "there, and since the pad is exempt from its own panel's whole solid (face, structure and "
-              "supports are one convex piece) the released 7.2 m boom springs 9 cm through the supports "
-              "below the face, 0.33 m sideways, until its cylinder meets them")
-
-
-
-@pytest.mark.parametrize("name", [
-    "aisle_rows", pytest.param("wall_behind_row", marks=pytest.mark.xfail(strict=True, reason=WALL_TOUCH))])
+@pytest.mark.parametrize("name", ["aisle_rows", "wall_behind_row"])
 def test_no_collision_and_the_safety_verdict_passes(name):
     sc, _doc, _plan, _sub, _keep, m = mission(name)
     assert m["collision_count"] == 0, collision_failures(m)
@@ -134,8 +123,7 @@ def test_no_collision_and_the_safety_verdict_passes(name):
     assert m["mujoco_warnings"] == {}
 
 
-@pytest.mark.parametrize("name", [
-    "aisle_rows", "wall_behind_row"])
+@pytest.mark.parametrize("name", ["aisle_rows", "wall_behind_row"])
 def test_every_kept_stroke_ran_to_its_end(name):
     _sc, _doc, _plan, sub, _keep, m = mission(name)
     assert [s["id"] for s in m["strokes"]] == [k["id"] for k in sub["strokes"]]
