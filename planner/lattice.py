@@ -289,7 +289,7 @@ class DriveLattice:
         A junction is a free Reeds-Shepp curve (OMPL), sampled every :data:`JUNCTION_STEP`, from a
         reached state near the pose (nearest first, :data:`JUNCTION_TRIES` of them) to the pose.
         """
-        from planner.drives import RSSpace
+        from planner.reedsshepp import RSSpace
 
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
         rs = RSSpace(self.rho, self.checker.bounds)
@@ -337,7 +337,7 @@ class DriveLattice:
     def _with_cusps(self, j: Junction) -> np.ndarray:
         if len(j.curve) <= 2:
             return j.curve
-        from planner.drives import RSSpace
+        from planner.reedsshepp import RSSpace
 
         rs = RSSpace(self.rho, self.checker.bounds)
         pts = rs.sample(j.curve[0], j.curve[-1], min(JUNCTION_STEP, MAX_TURN * self.rho))[0]
