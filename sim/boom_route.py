@@ -13,6 +13,14 @@ face plane it is touching. Such a move first retracts the extension by :data:`BA
 boom lies inside the volume of the longer one along the same ray (and sags less), so the retraction
 is clear whenever the boom is where it stands, and the pad leaves the face along the boom (the wrist
 alignment keeps the boom within 90 deg of the face's inward normal). The rest is routed from there.
+
+A move may name the joints the plan routed it from (``q_ref``: the servo joints of the standoff the
+planner's time model starts that move at, :func:`planner.timing.stance_times`). The boom stands a few
+millimetres from them (the lift-off's release, a clipped standoff, the odometry), and the router's
+first clear candidate can change with that: on the benchtop the planner timed a 12.1 s stow and the
+executive, 6 mm further out, took a 19.5 s one. The route from ``q_ref`` is then taken from where the
+boom stands when the first leg from there is clear too (checked), so the executive runs the move the
+plan timed; otherwise the boom is routed from where it stands.
 """
 
 from __future__ import annotations
@@ -21,7 +29,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planner.boompath import BoomPathError, boom_waypoints
+from planner.boompath import BoomPathError, MoveChecker, boom_waypoints, own_panels, site_model
 from planner.timing import stow_q, stow_waypoints
 from wbc.params import RobotParams
 
@@ -38,8 +46,19 @@ def _backed_out(q: np.ndarray, robot: RobotParams) -> np.ndarray | None:
     return np.array([q[0], q[1], max(lo, q[2] - BACK_OUT)])
 
 
+def _from_reference(base_pose, q_from: np.ndarray, route, scenario) -> list[np.ndarray] | None:
+    """``route`` (waypoints planned from a nearby reference, its end last) when the moves along it from
+    ``q_from`` are clear, else None."""
+    model = site_model(scenario)
+    wps = [np.asarray(w, dtype=float) for w in route]
+    ends = [q_from, wps[-1]]
+    chk = MoveChecker(model, base_pose, own_panels(model, base_pose, ends), ends=ends)
+    return wps if chk.path_clear(q_from, wps) else None
+
+
 def boom_route(
-    base_pose: Sequence[float], q_from: Sequence[float], q_to: Sequence[float], scenario, robot: RobotParams
+    base_pose: Sequence[float], q_from: Sequence[float], q_to: Sequence[float], scenario, robot: RobotParams,
+    q_ref: Sequence[float] | None = None,
 ) -> list[np.ndarray] | None:
     """Joint waypoints ``[yaw, pitch, ext]`` of a clear boom move ``q_from → q_to`` (``q_to`` last), or
     ``None`` when no clear route exists.
@@ -49,8 +68,17 @@ def boom_route(
         q_from, q_to: boom joints [rad, rad, m] (the encoders' side).
         scenario: the :class:`planner.field.Scenario` (its solids; the collision model is built once).
         robot: the robot settings (its extension limits; the scenario's robot is the one routed for).
+        q_ref: the servo joints the plan routed this move from (see the module's docstring), or None.
     """
     qa = np.asarray(q_from, dtype=float)
+    if q_ref is not None:
+        try:
+            route = boom_waypoints(base_pose, q_ref, q_to, scenario)
+            planned = _from_reference(base_pose, qa, route, scenario)
+        except BoomPathError:
+            planned = None
+        if planned is not None:
+            return planned
     try:
         return [np.asarray(w, dtype=float) for w in boom_waypoints(base_pose, qa, q_to, scenario)]
     except BoomPathError:
@@ -66,7 +94,8 @@ def boom_route(
 
 
 def stow_route(
-    base_pose: Sequence[float], q_from: Sequence[float], scenario, robot: RobotParams
+    base_pose: Sequence[float], q_from: Sequence[float], scenario, robot: RobotParams,
+    q_ref: Sequence[float] | None = None,
 ) -> tuple[list[np.ndarray], bool]:
     """Waypoints of the stow from ``q_from``: retract the extension (a long boom is not swung), then
     return yaw and pitch (:func:`planner.timing.stow_waypoints`, which routes around the solids when
@@ -74,9 +103,18 @@ def stow_route(
 
     Returns:
         ``(waypoints, clear)``; when no clear stow exists the two moves are taken straight (the stow
-        must be tried: the rover may not drive otherwise) and ``clear`` is False.
+        must be tried: the rover may not drive otherwise) and ``clear`` is False. ``q_ref``: as in
+        :func:`boom_route`.
     """
     q0 = np.asarray(q_from, dtype=float)
+    if q_ref is not None:
+        try:
+            route = stow_waypoints(q_ref, robot, base_pose, scenario)
+            planned = _from_reference(base_pose, q0, route, scenario)
+        except BoomPathError:
+            planned = None
+        if planned is not None:
+            return planned, True
     try:
         return [np.asarray(w, dtype=float) for w in stow_waypoints(q0, robot, base_pose, scenario)], True
     except BoomPathError:

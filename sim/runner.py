@@ -59,6 +59,7 @@ from control.stroke_controller import StrokeController
 from control.tangential import TangentialGains
 from planner import timing
 from planner.boompath import BoomPathError
+from planner.boomshape import air_servo
 from planner.coverage import coverage_areas
 from planner.solids import own_face_tail, site_solids
 from sim import force_guard
@@ -188,6 +189,9 @@ class MissionRunner:
         )
         self.sensors = SensorSuite(self.plant, self.mission.tangential_rate, seed)
         self.sag = SagModel(self.robot, self.gravity)  # nominal: what the controller assumes
+        #: servo joints the plan routes the next boom move from (the stowed boom, then the last stroke's
+        #: end standoff; sim.boom_route), None when unknown
+        self._route_ref = timing.stow_q(self.robot) if boom_q0 is None else None
         #: the robot as the controller currently believes it: the nominal one with the boom stiffnesses
         #: identified from the sag the in-air looks see (control.compliance, :meth:`_identify`)
         self.ctrl_robot = self.robot
@@ -821,7 +825,16 @@ class MissionRunner:
             if scale < 1.0:  # anti-windup (an unclipped command was achieved as sent)
                 ctrl.take_achieved(v_task * scale)
         self.sweep_segments.extend(ctrl.sweep_segments)
+        self._route_ref = self._planned_standoff(stroke.end, n)
         self._end_stroke(entry)
+
+    def _planned_standoff(self, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """The servo joints the planner's time model puts the boom at,
+        :data:`planner.timing.APPROACH_STANDOFF` off the face at ``point``
+        (where it routes the next move from; :mod:`sim.boom_route`)."""
+        r = self.robot
+        q = timing.standoff_joints(self.readings.base, point, normal, r)
+        return np.clip(air_servo(q, r, self.gravity), r.joint_lower, r.joint_upper)
 
     def _move_to_stroke(self, phase: str, q_pre: np.ndarray) -> bool | None:
         """Boom move to a stroke's standoff by a clear route (:func:`sim.boom_route.boom_route`), tried
@@ -836,7 +849,8 @@ class MissionRunner:
             # is asked from where the boom is once it is clear
             if not self._free_before_move(phase):
                 continue
-            route = boom_route(self.readings.base, self.readings.q, q_pre, self.scenario, self.robot)
+            route = boom_route(self.readings.base, self.readings.q, q_pre, self.scenario, self.robot,
+                               q_ref=self._route_ref)
             if route is None:
                 self._event("skip", "no clear boom move to the stroke: skipped")
                 return None
@@ -981,11 +995,13 @@ class MissionRunner:
         times; still not stowed on the encoders: :class:`MissionAbort` (never a drive)."""
         stow = timing.stow_q(self.robot)
         for attempt in range(STOW_ATTEMPTS):
-            legs, clear = stow_route(self.readings.base, self.readings.q, self.scenario, self.robot)
+            legs, clear = stow_route(self.readings.base, self.readings.q, self.scenario, self.robot,
+                                     q_ref=self._route_ref)
             note = "" if clear else " (no clear route found: straight)"
             again = " (again)" if attempt else ""
             self._event("stow", f"retract the extension, then yaw and pitch{note}{again}")
             if self._move_around("stow", stow, legs) and boom_stowed(self.readings.q, self.robot):
+                self._route_ref = stow
                 return
         raise MissionAbort(f"the stow did not finish after {STOW_ATTEMPTS} tries "
                            f"({stow_error(self.readings.q, self.robot)})")

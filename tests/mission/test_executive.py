@@ -153,7 +153,7 @@ def test_a_stow_blocked_by_a_post_ends_the_mission_where_the_rover_stands(tmp_pa
     sc = load_scenario(path)
     plan = hand_plan(sc, STROKES[:1], drive_back=1.0)
 
-    def swing_first(base, q, scenario, robot):
+    def swing_first(base, q, scenario, robot, q_ref=None):
         q = np.asarray(q, dtype=float)
         return [q + np.array([-0.3, 0.0, 0.0]), np.array([0.0, 0.0, robot.extension_limits[0]])], False
 
@@ -206,7 +206,7 @@ def test_a_stroke_through_a_panel_is_reported_and_fails_the_mission_criterion(tm
     at = pivot + (6.0 - pivot[0]) / (end[0] - pivot[0]) * (end - pivot)
     assert at[2] < 2.5 - 0.1 and abs(at[1]) < 0.5
 
-    def over_the_top(base, q_from, q_to, scenario, robot):
+    def over_the_top(base, q_from, q_to, scenario, robot, q_ref=None):
         q_to = np.asarray(q_to, dtype=float)
         return [q_to + np.array([0.0, 0.6, 0.0]), q_to]
 
@@ -236,9 +236,9 @@ def test_a_stroke_without_a_clear_route_is_skipped_and_the_next_one_runs(monkeyp
     plan = hand_plan(sc, STROKES[3:], drive_back=1.0)
     real, calls = runner_mod.boom_route, []
 
-    def none_first(*args):
+    def none_first(*args, **kw):
         calls.append(args)
-        return None if len(calls) == 1 else real(*args)
+        return None if len(calls) == 1 else real(*args, **kw)
 
     monkeypatch.setattr(runner_mod, "boom_route", none_first)
     r = MissionRunner(plan, sc, seed=0, wbc_every=WBC_EVERY)

@@ -101,9 +101,6 @@ def test_the_benchtop_mission_never_touches_the_board_outside_its_stroke():
     assert m["pad_intrusions"] == 0 and m["collision_count"] == 0
 
 
-@pytest.mark.xfail(strict=True, reason="mission 55.3 s against the plan's 48.1 s (+15 %): the deploy to the "
-                   "standoff at 0.23 m extension and the approach from it take 2.4 s more than the planner's "
-                   "time model says (planner.timing)")
 def test_the_benchtop_mission_takes_the_time_the_plan_says():
     _BENCHTOP[:] = _BENCHTOP or [_benchtop_mission()]
     m = _BENCHTOP[0]
