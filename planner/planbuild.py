@@ -264,9 +264,9 @@ def build_plan(
         twice += two
     sweep = 0.0
     deploy = 0.0
-    for pose, rows in timing_rows:
+    for i, (pose, rows) in enumerate(timing_rows):
         try:
-            s_t, d_t = stance_times(rows, robot, pose, site)
+            s_t, d_t = stance_times(rows, robot, pose, site, first_deploy=i == 0)
         except BoomPathError as exc:
             raise NoPlanError(
                 f"internal check failed: {exc}; this is a planner bug, please report it with the scenario"

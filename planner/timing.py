@@ -220,7 +220,7 @@ def stroke_time(length: float, speed: float, release: float = 0.0) -> float:
 
 
 def stance_times(
-    strokes: Sequence[tuple], robot: RobotParams, base_pose=None, site=None
+    strokes: Sequence[tuple], robot: RobotParams, base_pose=None, site=None, first_deploy: bool = False
 ) -> tuple[float, float]:
     """``(sweep, deploy_and_stow)`` times [s] of one stance.
 
@@ -233,6 +233,10 @@ def stance_times(
         base_pose: the stance ``(x, y, yaw)``; with ``site``, every boom move is the clear one the
             runner makes (:func:`planner.boompath.boom_waypoints`, between the standoffs' servo joints).
         site: the collision model (:class:`planner.clearance.SiteModel`) or the scenario.
+        first_deploy: this stance has the mission's first deploy: with ``site``, when a boom twice as
+            compliant could not follow it clear, the look at the sag on the way
+            (:func:`planner.deploylook.look_prefix`) is counted (one look, and the extra stop when
+            the look is taken between two waypoints).
     """
     if not strokes:
         return 0.0, 0.0
@@ -263,6 +267,14 @@ def stance_times(
     legs = [(stow, ends[0][0])] + [(ends[i - 1][1], ends[i][0]) for i in range(1, len(ends))]
     paths = moves_waypoints(model, base_pose, legs)
     deploy = path_time(stow, paths[0], robot)
+    if first_deploy:
+        from planner.deploylook import look_prefix
+
+        prefix = look_prefix(base_pose, stow, paths[0], model.scenario)
+        if prefix is not None:
+            whole = np.array_equal(prefix[-1], paths[0][len(prefix) - 1])
+            stops = paths[0] if whole else [prefix[-1], *paths[0]]
+            deploy = path_time(stow, stops, robot) + align_time(robot, float(prefix[-1][2]))
     for (qa, _), wp in zip(legs[1:], paths[1:], strict=True):
         sweep += path_time(qa, wp, robot)
     return sweep, deploy + stow_time(ends[-1][1], robot, base_pose, model)

@@ -61,6 +61,7 @@ from planner import timing
 from planner.boompath import BoomPathError
 from planner.boomshape import air_servo
 from planner.coverage import coverage_areas
+from planner.deploylook import SOFTEST, look_prefix, softened
 from planner.solids import own_face_tail, site_solids
 from sim import force_guard
 from sim.boom_route import boom_route, stow_route
@@ -192,6 +193,9 @@ class MissionRunner:
         #: servo joints the plan routes the next boom move from (the stowed boom, then the last stroke's
         #: end standoff; sim.boom_route), None when unknown
         self._route_ref = timing.stow_q(self.robot) if boom_q0 is None else None
+        self._routed_for: tuple = (1.0, scenario)  # (compliance scale, the scenario routed in)
+        self._q_pre = None
+        self._accounted = False  # a stance's time has been added to planned_time (the first one has the look)
         #: the robot as the controller currently believes it: the nominal one with the boom stiffnesses
         #: identified from the sag the in-air looks see (control.compliance, :meth:`_identify`)
         self.ctrl_robot = self.robot
@@ -714,7 +718,8 @@ class MissionRunner:
         phase = "deploy" if first else "move"
         self.plant.set_cleaning_face(self.panel_index[panel.id], tail=self._own_face_tail(entry, panel))
         self.face_normal = np.asarray(panel.normal, dtype=float)
-        reached = self._move_to_stroke(phase, q_pre)
+        reached = self._move_to_stroke(phase, q_pre, stroke.start + timing.APPROACH_STANDOFF * n)
+        q_pre = self._q_pre  # re-aimed when a look before the deploy identified the boom's compliance
         if reached is None:
             self._end_stroke(entry)
             return
@@ -836,28 +841,79 @@ class MissionRunner:
         q = timing.standoff_joints(self.readings.base, point, normal, r)
         return np.clip(air_servo(q, r, self.gravity), r.joint_lower, r.joint_upper)
 
-    def _move_to_stroke(self, phase: str, q_pre: np.ndarray) -> bool | None:
-        """Boom move to a stroke's standoff by a clear route (:func:`sim.boom_route.boom_route`), tried
-        again from where it stopped after a push (:data:`MOVE_ATTEMPTS` in all).
+    def _move_to_stroke(self, phase: str, q_pre: np.ndarray, point: np.ndarray) -> bool | None:
+        """Boom move to a stroke's standoff ``point`` (servo joints ``q_pre``) by a clear route
+        (:func:`sim.boom_route.boom_route`), tried again from where it stopped after a push
+        (:data:`MOVE_ATTEMPTS` in all). Before the boom's compliance is identified, a deploy that a boom
+        twice as compliant could not follow clear stops on the way for a look at the sag first
+        (:mod:`planner.deploylook`) and is re-aimed and re-routed with what it saw; :attr:`_q_pre` is
+        the standoff's servo joints in the end.
 
         Returns:
             True when there, False when pushes stopped every attempt, ``None`` when no clear route
             exists (the stroke is skipped, the boom has not moved).
         """
+        self._q_pre = q_pre
         for attempt in range(MOVE_ATTEMPTS):
             # a pad still pressing on a face (a cut lift-off, a sensor offset) is freed first: the route
             # is asked from where the boom is once it is clear
             if not self._free_before_move(phase):
                 continue
-            route = boom_route(self.readings.base, self.readings.q, q_pre, self.scenario, self.robot,
-                               q_ref=self._route_ref)
+            route = self._route(self._q_pre)
+            if route is not None and phase == "deploy" and self.compliance.looks == 0:
+                route = self._look_before_deploy(route, point)
+                if route is False:
+                    continue
             if route is None:
                 self._event("skip", "no clear boom move to the stroke: skipped")
                 return None
-            self._event(phase, f"to {np.round(q_pre, 4).tolist()}" + (" (again)" if attempt else ""))
-            if self._move_around(phase, q_pre, route):
+            self._event(phase, f"to {np.round(self._q_pre, 4).tolist()}" + (" (again)" if attempt else ""))
+            if self._move_around(phase, self._q_pre, route):
                 return True
         return False
+
+    def _route(self, q_to: np.ndarray) -> list[np.ndarray] | None:
+        """A clear route from where the boom stands to ``q_to`` for the boom as identified so far."""
+        return boom_route(self.readings.base, self.readings.q, q_to, self._route_scenario(), self.robot,
+                          q_ref=self._route_ref)
+
+    def _route_scenario(self):
+        """The scenario the boom moves are routed in: its robot's boom springs as identified so far."""
+        scale = self._applied_scale
+        if scale == 1.0:
+            return self.scenario
+        if self._routed_for[0] != scale:
+            self._routed_for = (scale, softened(self.scenario, scale))
+        return self._routed_for[1]
+
+    def _look_before_deploy(self, route: list[np.ndarray], point: np.ndarray):
+        """The deploy ``route`` as it stands when a boom :data:`planner.deploylook.SOFTEST` times as
+        compliant follows it clear; otherwise move to where it still does, look at the sag (identify
+        the compliance), re-aim the standoff ``point`` and route the rest with the boom as seen.
+
+        Returns:
+            the route (from where the boom then stands), ``None`` when none is clear, False when a
+            push stopped the way to the look.
+        """
+        prefix = look_prefix(self.readings.base, self.readings.q, route, self._route_scenario())
+        if prefix is None:
+            return route
+        self._event("deploy", f"to {np.round(prefix[-1], 4).tolist()} first: the route is not clear for a "
+                    f"boom x{SOFTEST:g} as compliant as assumed, the sag is looked at there")
+        if not self._move_around("deploy", prefix[-1], prefix):
+            return False
+        seen = self._look(timing.align_time(self.robot, float(self.readings.q[2])))
+        if seen == "collision":
+            return False
+        if seen != "blind":
+            mean, _, frames, scatter = seen
+            self._aim_rigid = None  # no aim to keep: the standoff is aimed again below
+            self._identify(mean, frames, scatter)
+        if self._applied_scale == 1.0:  # the boom is as assumed: the rest of the route as planned
+            whole = len(prefix) <= len(route) and np.array_equal(prefix[-1], route[len(prefix) - 1])
+            return route[len(prefix):] if whole else route
+        self._q_pre = self._aim(point)
+        return self._route(self._q_pre)
 
     def _end_stroke(self, entry: dict) -> None:
         """The stroke is over (done, abandoned or skipped): its face is no longer the one being cleaned."""
@@ -995,7 +1051,7 @@ class MissionRunner:
         times; still not stowed on the encoders: :class:`MissionAbort` (never a drive)."""
         stow = timing.stow_q(self.robot)
         for attempt in range(STOW_ATTEMPTS):
-            legs, clear = stow_route(self.readings.base, self.readings.q, self.scenario, self.robot,
+            legs, clear = stow_route(self.readings.base, self.readings.q, self._route_scenario(), self.robot,
                                      q_ref=self._route_ref)
             note = "" if clear else " (no clear route found: straight)"
             again = " (again)" if attempt else ""
@@ -1028,8 +1084,9 @@ class MissionRunner:
             items.append((ln, float(s.get("speed", self.mission.sweep_speed)), s["q_start"], s["q_end"],
                           release, timing.standoff_joints(base, s["start"], normal, self.robot),
                           timing.standoff_joints(base, s["end"], normal, self.robot)))
+        first, self._accounted = not self._accounted, True
         try:
-            sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario)
+            sweep, deploy = timing.stance_times(items, self.robot, base, self.scenario, first_deploy=first)
         except BoomPathError:  # a hand-made plan's stroke with no clear move: the direct moves' time
             sweep, deploy = timing.stance_times(items, self.robot)
         self.planned_time += sweep + deploy

@@ -176,20 +176,20 @@ ROBUST = {
 
 #: robustness cases the current stack does not pass: (mission, case) -> figures
 SOFT_DEPLOY = (
-    "boom x0.5: the deploy toward the blanket's lower edge, aimed with the nominal sag model, sags twice as "
-    "far as planned (1.0 m instead of 0.5 m at 6.4 m of extension) and the pad runs into the blanket's "
-    "supports under the face (9.5 mm, 29 N, until the stroke ends): the deploy is planned clear for the "
-    "nominal sag only, and the compliance is identified at the first look, after the deploy"
+    "boom x0.5: the deploy is clear now (a look at the sag on the way, planner.deploylook) and the stroke "
+    "runs (coverage 100 %), but the lift-off at the top of the face ends with the pad still on it: the "
+    "boom's free sag there (0.30 rad at 9.6 m and 62 deg, twice the assumed) would put the pad 1.4 m behind "
+    "the face plane, the face holds it up (0.10 rad), and the lift-off's 0.1 m is counted on the model; the "
+    "stow starts pressing (1.75 N), finds no clear route and goes straight, the pad slides down the face "
+    "and the boom's tip touches the panel (50.9 mm). The lift-off should end on the force and the vision"
 )
 ROBUST_GAPS: dict[tuple[str, str], str] = {
     ("vsat_strip", "stiffness_x0.5"): SOFT_DEPLOY,
     ("vsat_strip", "all_stiffnesses_x0.5"): SOFT_DEPLOY,
 }
-#: identification cases missed because of that collision (the pad caught in the supports during the looks)
-IDENTIFY_GAPS: dict[tuple[str, str], str] = {
-    ("vsat_strip", case): "the pad rests on the blanket's supports during the looks (SOFT_DEPLOY): the sag "
-    "they see is not the boom's alone" for case in ("stiffness_x0.5", "all_stiffnesses_x0.5")
-}
+#: identification cases the current stack misses (none: since the look before the first deploy the
+#: compliance is identified in the air, x2.03 for x2, before the pad is near the face)
+IDENTIFY_GAPS: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.parametrize("case", list(ROBUST))
