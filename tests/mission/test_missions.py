@@ -175,7 +175,7 @@ ROBUST = {
 
 
 #: robustness cases the current stack does not pass: (mission, case) -> figures
-SOFT_DEPLOY = (
+SOFT_DEPLOY = (  # (with the pad x0.5 too, all_stiffnesses_x0.5, the same mission passes)
     "boom x0.5: the deploy is clear now (a look at the sag on the way, planner.deploylook) and the stroke "
     "runs (coverage 100 %), but the lift-off at the top of the face ends with the pad still on it: the "
     "boom's free sag there (0.30 rad at 9.6 m and 62 deg, twice the assumed) would put the pad 1.4 m behind "
@@ -185,7 +185,6 @@ SOFT_DEPLOY = (
 )
 ROBUST_GAPS: dict[tuple[str, str], str] = {
     ("vsat_strip", "stiffness_x0.5"): SOFT_DEPLOY,
-    ("vsat_strip", "all_stiffnesses_x0.5"): SOFT_DEPLOY,
 }
 #: identification cases the current stack misses (none: since the look before the first deploy the
 #: compliance is identified in the air, x2.03 for x2, before the pad is near the face)
