@@ -38,8 +38,17 @@ from collections.abc import Sequence
 import numpy as np
 
 from control.errors import LunarsweepError
+from planner.boomaccess import (  # the access moves live there; re-exported here for the callers
+    ABOVE_ANGLE,
+    ABOVE_RESERVE,
+    RAY_DEVIATION,
+    above_pitch,
+    access_in,
+    detours,
+    ray_moves,
+)
 from planner.boomrrt import rrt_connect
-from planner.boomshape import air_actual, air_pad, air_servo, boom_points
+from planner.boomshape import air_actual, air_pad, boom_points
 from planner.clearance import SiteModel
 
 #: largest displacement [m] of any point of the boom or pad between two checked samples of a move
@@ -47,24 +56,16 @@ SAMPLE_GAP = 0.04
 #: a quick first pass over a move checks samples this far apart [m] as they are (no growth): one of
 #: them blocked rejects the move at once (it is a configuration of the move)
 COARSE_GAP = 0.3
-#: largest deviation [m] of the pad from its ray during a ray move (waypoints are added until it holds)
-RAY_DEVIATION = 0.01
 #: an end of a move leaves or reaches a face when its pad is at most this far in front of it [m]
 OWN_RANGE = 0.15
 #: the faces a move leaves and reaches are its own only while the pad is this close to one of its ends
 #: [m] (leaving and reaching them; in between they are solids like any other, the pad is not dragged
 #: across them)
 OWN_NEAR = 0.4
-#: an access from above comes down onto its standoff from this much higher pitch [rad], staying this
-#: far inside the upper pitch limit [rad]
-ABOVE_ANGLE = 0.6
-ABOVE_RESERVE = 0.05
 #: :func:`moves_waypoints`: configurations per move of its quick hull test, and the largest spread
 #: [m] of the boom between two of them for the test to apply
 HULL_SAMPLES = 7
 HULL_EPS = 0.05
-#: yaw detours tried [rad] (turn aside by this, change pitch and extension, turn back)
-DETOURS = (0.5, -0.5, 1.0, -1.0, 1.5, -1.5)
 #: most samples of one joint move
 MAX_MOVE_SAMPLES = 20_000
 
@@ -115,6 +116,7 @@ class MoveChecker:
         self.lo = np.asarray(self.robot.joint_lower, dtype=float)
         self.hi = np.asarray(self.robot.joint_upper, dtype=float)
         self.calls = 0
+        self._leg_cache: dict[tuple[bytes, bytes], bool] = {}
 
     def actual(self, q_servo: np.ndarray) -> np.ndarray:
         """Actual joints (N, 3) of servo joints (N, 3), in the air."""
@@ -230,48 +232,101 @@ class MoveChecker:
             q = w
         if not legs:
             return True
-        try:
-            return self._legs_clear(legs)
-        except UnresolvedMove:
+        # a leg's verdict depends on its two ends only: legs that several candidate paths share (the
+        # detours' accesses) are decided once per checker
+        keys = [(a.tobytes(), b.tobytes()) for a, b in legs]
+        if any(self._leg_cache.get(k) is False for k in keys):
             return False
+        todo = list(dict.fromkeys(k for k in keys if k not in self._leg_cache))
+        if not todo:
+            return True
+        first = {k: leg for k, leg in zip(keys, legs, strict=True)}
+        verdict = self._legs_clear([first[k] for k in todo])
+        for k, ok in zip(todo, verdict, strict=True):
+            if ok is not None:
+                self._leg_cache[k] = ok
+        return all(v is True for v in verdict)
 
-    def _legs_clear(self, legs) -> bool:
-        coarse = [self.samples(a, b, COARSE_GAP) for a, b in legs]
-        if not self.configs_clear(np.vstack([c[1:] for c in coarse]), grow=0.0)[0].all():
-            return False
+    def _legs_clear(self, legs) -> list[bool | None]:
+        """Per leg: clear (True), not (False), or not decided (None: another leg failed first)."""
+        coarse = []
+        for a, b in legs:
+            try:
+                coarse.append(self.samples(a, b, COARSE_GAP))
+            except UnresolvedMove:
+                return [None] * len(coarse) + [False] + [None] * (len(legs) - len(coarse) - 1)
+        ok_c = self.configs_clear(np.vstack([c[1:] for c in coarse]), grow=0.0)[0]
+        cut = np.cumsum([0] + [len(c) - 1 for c in coarse])
+        leg_ok = [bool(ok_c[cut[i] : cut[i + 1]].all()) for i in range(len(legs))]
+        if not all(leg_ok):
+            return [None if ok else False for ok in leg_ok]
         # pieces between the coarse samples, each decided at once by its hulls where it can be
         pieces = [(c[i], c[i + 1]) for c in coarse for i in range(len(c) - 1)]
+        owner = np.repeat(np.arange(len(legs)), [len(c) - 1 for c in coarse])
         own = np.broadcast_to(
             self.own if len(self.own) else np.array([-1]), (len(pieces), max(1, len(self.own)))
         )
         done = _hull_clear(self, pieces, np.ascontiguousarray(own))
-        rest = [pieces[i] for i in np.flatnonzero(~done)]
-        if not rest:
-            return True
-        ok, _ = self.configs_clear(np.vstack([self.samples(a, b)[1:] for a, b in rest]))
-        return bool(ok.all())
+        rest = np.flatnonzero(~done)
+        if not len(rest):
+            return [True] * len(legs)
+        fine, rows = [], []
+        for i in rest.tolist():
+            try:
+                smp = self.samples(*pieces[i])[1:]
+            except UnresolvedMove:
+                return [False if m == owner[i] else None for m in range(len(legs))]
+            fine.append(smp)
+            rows.append(np.full(len(smp), owner[i]))
+        ok, _ = self.configs_clear(np.vstack(fine))
+        rows = np.concatenate(rows)
+        bad = np.zeros(len(legs), dtype=bool)
+        bad[rows[~ok]] = True
+        return [not b for b in bad.tolist()]
 
 
 def own_panels(site: SiteModel, base_pose, q_servo: Sequence[np.ndarray]) -> list[int]:
     """Panels whose face is at most :data:`OWN_RANGE` in front of the pad (and not behind it) at any of
     the servo configurations ``q_servo``: the faces a move leaves or goes to."""
+    q = np.atleast_2d(np.asarray(q_servo, dtype=float))
+    return own_panels_groups(site, base_pose, q[None])[0]
+
+
+def own_panels_groups(site: SiteModel, base_pose, q_groups: np.ndarray) -> list[list[int]]:
+    """:func:`own_panels` of several groups of servo configurations (G, n, 3) at once (one per move)."""
     sc = site.scenario
-    q = air_actual(np.atleast_2d(np.asarray(q_servo, dtype=float)), sc.robot, float(sc.site.gravity))
+    q_groups = np.asarray(q_groups, dtype=float)
+    n_g, n_q = q_groups.shape[:2]
+    q = air_actual(q_groups.reshape(-1, 3), sc.robot, float(sc.site.gravity))
     _, tips = boom_points(np.broadcast_to(np.asarray(base_pose, dtype=float), (len(q), 3)), q, sc.robot)
     grow = sc.robot.pad_width
     reach = OWN_RANGE + grow
-    _, sj = site.near(tips - reach, tips + reach)
-    out = set()
-    for k in np.unique(site.panel_of[sj]).tolist():
-        if k < 0:
-            continue
-        p = sc.panels[k]
-        d = tips - p.center
-        h = d @ p.normal
-        inside = (np.abs(d @ p.u) <= 0.5 * p.width + grow) & (np.abs(d @ p.v) <= 0.5 * p.height + grow)
-        if np.any(inside & (h >= -0.01) & (h <= OWN_RANGE)):
-            out.add(int(k))
-    return sorted(out)
+    ti, sj = site.near(tips - reach, tips + reach)
+    k = site.panel_of[sj]
+    g = ti // n_q
+    pair = np.unique(np.column_stack([g[k >= 0], k[k >= 0]]).reshape(-1, 2), axis=0)  # (group, panel)
+    out: list[list[int]] = [[] for _ in range(n_g)]
+    if not len(pair):
+        return out
+    pg, pk = pair[:, 0], pair[:, 1]
+    center = np.array([p.center for p in sc.panels])[pk]
+    normal = np.array([p.normal for p in sc.panels])[pk]
+    u = np.array([p.u for p in sc.panels])[pk]
+    v = np.array([p.v for p in sc.panels])[pk]
+    half_w = np.array([0.5 * p.width for p in sc.panels])[pk]
+    half_h = np.array([0.5 * p.height for p in sc.panels])[pk]
+    hit = np.zeros(len(pair), dtype=bool)
+    tips = tips.reshape(n_g, n_q, 3)
+    for i in range(n_q):
+        d = tips[pg, i] - center
+        h = np.einsum("ij,ij->i", d, normal)
+        inside = (np.abs(np.einsum("ij,ij->i", d, u)) <= half_w + grow) & (
+            np.abs(np.einsum("ij,ij->i", d, v)) <= half_h + grow
+        )
+        hit |= inside & (h >= -0.01) & (h <= OWN_RANGE)
+    for gi, ki in zip(pg[hit].tolist(), pk[hit].tolist(), strict=True):
+        out[gi].append(int(ki))
+    return out
 
 
 def moves_waypoints(
@@ -287,7 +342,8 @@ def moves_waypoints(
     """
     model = site_model(site)
     chk = MoveChecker(model, base_pose)
-    owns = [own_panels(model, base_pose, [qa, qb]) for qa, qb in legs]
+    ends_q = np.array([[qa, qb] for qa, qb in legs], dtype=float).reshape(-1, 2, 3)
+    owns = own_panels_groups(model, base_pose, ends_q)
     width = max([1] + [len(o) for o in owns])
     own_arr = np.array([o + [-1] * (width - len(o)) for o in owns], dtype=np.int64).reshape(len(legs), width)
     ends = chk.tips(np.array([q for leg in legs for q in leg], dtype=float).reshape(-1, 3)).reshape(-1, 2, 3)
@@ -375,129 +431,6 @@ def _hull_clear(chk: MoveChecker, legs, own: np.ndarray, ends: np.ndarray | None
     return out
 
 
-def above_pitch(robot, pitch: float) -> float:
-    """Actual pitch [rad] from which an access *from above* comes down onto a standoff at ``pitch``:
-    :data:`ABOVE_ANGLE` higher, inside the pitch limit (less a small reserve)."""
-    return min(float(pitch) + ABOVE_ANGLE, float(robot.pitch_limits[1]) - ABOVE_RESERVE)
-
-
-def access_in(q_to: np.ndarray, robot, gravity: float, family: str) -> list[np.ndarray]:
-    """Servo waypoints from the boom turned at its shortest extension to ``q_to`` (servo joints), the
-    first being that turned configuration (the *stub*).
-
-    ``family``: ``"ray"``: extend along the ray of ``q_to``'s actual boom; ``"above"``: extend along
-    the ray :data:`ABOVE_ANGLE` higher, then lower the boom onto ``q_to`` at its extension. Along a
-    ray the actual boom direction is held by servo waypoints (the pitch servo follows the sag, which
-    grows with the extension), as many as keep the pad within :data:`RAY_DEVIATION` of the ray.
-    """
-    e_min = float(robot.extension_limits[0])
-    qb = air_actual(np.asarray(q_to, dtype=float)[None], robot, gravity)[0]
-    if family == "ray":
-        out = _ray(qb, e_min, qb[2], robot, gravity, include_start=True)
-        out[-1] = np.asarray(q_to, dtype=float)
-    elif family == "above":
-        top = np.array([qb[0], above_pitch(robot, qb[1]), qb[2]])
-        out = _ray(top, e_min, qb[2], robot, gravity, include_start=True) + [np.asarray(q_to, dtype=float)]
-    else:
-        raise ValueError(f"family must be 'ray' or 'above', not {family!r}")
-    lo, hi = np.asarray(robot.joint_lower, dtype=float), np.asarray(robot.joint_upper, dtype=float)
-    return [np.clip(w, lo, hi) for w in out]  # as the runner clips its aim (a standoff at a limit)
-
-
-def ray_moves(
-    q_from: np.ndarray,
-    q_to: np.ndarray,
-    robot,
-    gravity: float,
-    via_stow: bool = False,
-    out_family: str = "ray",
-    in_family: str = "ray",
-) -> list[np.ndarray]:
-    """An access move ``q_from -> q_to`` (servo joints): leave ``q_from`` the reverse way of
-    :func:`access_in` (``out_family``), turn at the shortest extension (``via_stow``: through the
-    stowed boom, the way the planner checks when a solid stands near the pivot), come in to ``q_to``
-    (``in_family``). Returns the waypoints (``q_to`` last)."""
-    leave = access_in(q_from, robot, gravity, out_family)[::-1][1:]  # from q_from back to its stub
-    out = list(leave)
-    if via_stow:
-        from planner.timing import stow_q
-
-        out.append(stow_q(robot))
-    out += access_in(q_to, robot, gravity, in_family)
-    return _dedupe([np.asarray(q_from, dtype=float)] + out)[1:]
-
-
-def _ray(
-    q_actual: np.ndarray, e0: float, e1: float, robot, gravity: float, include_start: bool = False
-) -> list[np.ndarray]:
-    """Servo waypoints along the actual ray of ``q_actual`` from extension ``e0`` to ``e1``."""
-    if abs(e1 - e0) < 1e-12:
-        q = np.array([q_actual[0], q_actual[1], e0])
-        return [air_servo(q, robot, gravity)] if include_start else []
-    # the servo pitch follows the sag, a quadratic in the extension: a linear interpolation between
-    # waypoints de apart errs by g rho cos(pitch) de^2 / (8 k) (the pad by that times the extension)
-    e_far = max(e0, e1)
-    ga = gravity * _moment_of(robot, e_far)
-    gain = 1.0 / max(1e-3, 1.0 - ga / robot.pitch_stiffness)
-    curv = gravity * robot.linear_density * abs(math.cos(q_actual[1])) * gain * e_far
-    n = (
-        1
-        if curv <= 0.0
-        else max(
-            1, math.ceil(abs(e1 - e0) / math.sqrt(8.0 * robot.pitch_stiffness * 0.8 * RAY_DEVIATION / curv))
-        )
-    )
-    while True:
-        es = np.linspace(e0, e1, n + 1)
-        wp = air_servo(
-            np.column_stack([np.full(n + 1, q_actual[0]), np.full(n + 1, q_actual[1]), es]), robot, gravity
-        )
-        if n >= 64 or _ray_deviation(wp, q_actual[1], robot, gravity) <= RAY_DEVIATION:
-            break
-        n *= 2
-    out = list(wp) if include_start else list(wp[1:])
-    return out
-
-
-def _ray_deviation(wp: np.ndarray, pitch: float, robot, gravity: float) -> float:
-    """Largest distance [m] of the pad from the ray of pitch ``pitch`` between servo waypoints ``wp``."""
-    s = np.linspace(0.0, 1.0, 17)[1:-1, None, None]
-    q = air_actual(wp[:-1][None] + s * (wp[1:] - wp[:-1])[None], robot, gravity)
-    return float(np.max(np.abs(np.sin(q[..., 1] - pitch)) * q[..., 2]))
-
-
-def _moment_of(robot, ext: float) -> float:
-    """:math:`\\rho e^2/2 + m_t e` [kg m] of the boom at extension ``ext``."""
-    return 0.5 * robot.linear_density * ext * ext + robot.tip_mass * ext
-
-
-def _dedupe(path: list[np.ndarray]) -> list[np.ndarray]:
-    out = [path[0]]
-    for w in path[1:]:
-        if not np.allclose(w, out[-1], atol=1e-12, rtol=0.0):
-            out.append(w)
-    return out
-
-
-def _detours(qa: np.ndarray, qb: np.ndarray, robot, gravity: float) -> list[list[np.ndarray]]:
-    """Cheap detours ``qa -> qb`` (waypoint lists, ``qb`` last), in no particular order."""
-    lo, hi = np.asarray(robot.joint_lower, dtype=float), np.asarray(robot.joint_upper, dtype=float)
-    out = []
-    for dy in DETOURS:
-        w1 = np.array([qa[0] + dy, qa[1], qa[2]])
-        w2 = np.array([qb[0] + dy, qb[1], qb[2]])
-        if lo[0] <= w1[0] <= hi[0] and lo[0] <= w2[0] <= hi[0]:
-            out.append([w1, w2, qb])
-    top = min(hi[1], max(qa[1], qb[1]) + 0.6)
-    if top > max(qa[1], qb[1]) + 1e-6:
-        out.append([np.array([qa[0], top, qa[2]]), np.array([qb[0], top, qb[2]]), qb])
-    for fa in ("ray", "above"):
-        for fb in ("ray", "above"):
-            for via in (False, True):
-                out.append(ray_moves(qa, qb, robot, gravity, via_stow=via, out_family=fa, in_family=fb))
-    return out
-
-
 def boom_waypoints(
     base_pose: Sequence[float],
     q_from: Sequence[float],
@@ -528,7 +461,7 @@ def boom_waypoints(
         return [qb]
     from planner.timing import path_time
 
-    cands = sorted(_detours(qa, qb, robot, gravity), key=lambda w: path_time(qa, w, robot))
+    cands = sorted(detours(qa, qb, robot, gravity), key=lambda w: path_time(qa, w, robot))
     for wp in cands:
         if chk.path_clear(qa, wp):
             return [np.asarray(w, dtype=float) for w in wp]
@@ -560,6 +493,7 @@ __all__ = [
     "boom_waypoints",
     "moves_waypoints",
     "own_panels",
+    "own_panels_groups",
     "ray_moves",
     "site_model",
 ]

@@ -32,6 +32,7 @@ points of such small hulls, so no hull needs to be built.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 
@@ -178,6 +179,14 @@ class SiteModel:
         self.stats = {"shapes": 0, "box_pairs": 0, "coal_calls": 0, "seconds": 0.0}
 
     # ------------------------------------------------------------------ helpers
+    def with_safety(self, safety: float) -> SiteModel:
+        """The same site keeping ``clearance + safety`` by default: the geometry (solids, planes, tree,
+        coal shapes) is shared, not rebuilt; the counters are its own."""
+        other = copy.copy(self)
+        other.need = self.clearance + float(safety)
+        other.stats = {"shapes": 0, "box_pairs": 0, "coal_calls": 0, "seconds": 0.0}
+        return other
+
     def solid_convex(self, i: int):
         """The coal shape of solid ``i``."""
         c = self._convex[i]
@@ -204,7 +213,8 @@ class SiteModel:
             hit = np.all((lo[:, None, :] <= self.upper[None]) & (hi[:, None, :] >= self.lower[None]), axis=2)
             qi, sj = np.nonzero(hit)
             return qi.astype(np.int64), sj.astype(np.int64)
-        qi, sj = self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]), predicate="intersects")
+        # no predicate: the tree's own (closed) envelope test is exactly "the boxes intersect" for boxes
+        qi, sj = self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
         keep = (lo[qi, 2] <= self.upper[sj, 2]) & (hi[qi, 2] >= self.lower[sj, 2])
         return qi[keep].astype(np.int64), sj[keep].astype(np.int64)
 
@@ -304,27 +314,41 @@ class SiteModel:
         if len(qi):
             order = np.lexsort((sj, qi))
             qi, sj = qi[order], sj[order]
-            coal = _coal()
-            req, res = coal.DistanceRequest(), coal.DistanceResult()
-            eye = coal.Transform3s()
-            last, shape = -1, None
-            hit = np.zeros(len(qi), dtype=bool)
-            for m, (i, j) in enumerate(zip(qi.tolist(), sj.tolist(), strict=True)):
-                if culprit[i] >= 0 and not blockers:
-                    continue  # already blocked by a solid of lower index
-                if i != last:
-                    # a new convex per shape (writing into one kept convex's points corrupts coal's memory)
-                    shape = _convex(coal, pts[i], rad[i])
-                    last = i
-                res.clear()
-                self.stats["coal_calls"] += 1
-                if coal.distance(shape, eye, self.solid_convex(j), eye, req, res) < need:
-                    hit[m] = True
-                    if culprit[i] < 0:
-                        culprit[i] = j
+            hit, culprit = self._coal_pairs(pts, rad, need, qi, sj, culprit, blockers)
             if blockers:
                 return culprit == NONE, culprit, (qi[hit], sj[hit])
         return (culprit == NONE, culprit) + ((none,) if blockers else ())
+
+    def _coal_pairs(self, pts, rad, need, qi, sj, culprit, blockers):
+        """coal's distance for the pairs ``(qi, sj)`` (sorted by shape, then solid) that no prefilter
+        decided: ``(hit (P,) bool, culprit)``; without ``blockers`` a shape's later solids are skipped
+        once one blocks it (the culprit is the lowest-index solid)."""
+        coal = _coal()
+        req, res = coal.DistanceRequest(), coal.DistanceResult()
+        eye = coal.Transform3s()
+        distance, clear_res = coal.distance, res.clear
+        solid = self._convex
+        for j in np.unique(sj).tolist():
+            if solid[j] is None:
+                self.solid_convex(j)
+        cul = culprit.tolist()
+        hit = np.zeros(len(qi), dtype=bool)
+        last, shape, calls = -1, None, 0
+        for m, (i, j) in enumerate(zip(qi.tolist(), sj.tolist(), strict=True)):
+            if cul[i] >= 0 and not blockers:
+                continue  # already blocked by a solid of lower index
+            if i != last:
+                # a new convex per shape (writing into one kept convex's points corrupts coal's memory)
+                shape = _convex(coal, pts[i], rad[i])
+                last = i
+            clear_res()
+            calls += 1
+            if distance(shape, eye, solid[j], eye, req, res) < need:
+                hit[m] = True
+                if cul[i] < 0:
+                    cul[i] = j
+        self.stats["coal_calls"] += calls
+        return hit, np.array(cul, dtype=np.int64)
 
     def clear_fans(
         self,

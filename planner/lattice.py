@@ -254,11 +254,11 @@ class DriveLattice:
         while slot > 0:
             chain.append(slot)
             slot = int(self.parent[slot])
-        out = [self.start[None]]
-        for s in reversed(chain):
-            p = int(self.parent[s])
-            out.append(self._apply(self.states[p][None], np.array([self.prim[s]]))[0, 0])
-        return np.vstack(out)
+        if not chain:
+            return self.start[None].copy()
+        down = np.array(chain[::-1], dtype=np.int64)
+        smp = self._apply(self.states[self.parent[down]], self.prim[down])[:, 0]  # (K, SAMPLES, 3)
+        return np.vstack([self.start[None], smp.reshape(-1, 3)])
 
     def near_slots(self, pose: np.ndarray) -> np.ndarray:
         """Reached states near ``pose`` (3×3 cells, heading within two bins), nearest first."""
@@ -283,6 +283,30 @@ class DriveLattice:
         order = np.lexsort((np.array(out), d))
         return np.array(out)[order]
 
+    def near_slots_many(self, poses: np.ndarray, count: int) -> list[np.ndarray]:
+        """:meth:`near_slots` of many poses (N, 3) at once, the first ``count`` of each."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        n = len(poses)
+        if not n:
+            return []
+        ix = np.floor((poses[:, 0] - self.xmin) / CELL).astype(np.int64)
+        iy = np.floor((poses[:, 1] - self.ymin) / CELL).astype(np.int64)
+        ih = np.floor(np.mod(poses[:, 2], 2 * math.pi) / (2 * math.pi) * HEADINGS).astype(np.int64) % HEADINGS
+        off = np.array([(dx, dy, dh) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dh in (-2, -1, 0, 1, 2)])
+        cx, cy = ix[:, None] + off[None, :, 0], iy[:, None] + off[None, :, 1]
+        inside = (cx >= 0) & (cx < self.nx) & (cy >= 0) & (cy < self.ny)
+        b = (cx * self.ny + cy) * HEADINGS + (ih[:, None] + off[None, :, 2]) % HEADINGS
+        slot = np.where(inside, self.slot[np.where(inside, b, 0)], -1)
+        ok = (slot >= 0) & (slot < len(self.states))
+        st = self.states[np.where(ok, slot, 0)]  # (N, 45, 3)
+        dth = np.abs((st[..., 2] - poses[:, None, 2] + math.pi) % (2 * math.pi) - math.pi)
+        d = np.hypot(st[..., 0] - poses[:, None, 0], st[..., 1] - poses[:, None, 1]) + self.rho * dth
+        d = np.where(ok, d, np.inf)
+        order = np.lexsort((np.where(ok, slot, np.iinfo(np.int64).max), d), axis=-1)
+        srt = np.take_along_axis(np.where(ok, slot, -1), order, axis=1)[:, :count]
+        n_ok = np.minimum(ok.sum(axis=1), count)
+        return [srt[i, : n_ok[i]].copy() for i in range(n)]
+
     def connect(self, poses: np.ndarray) -> list[Junction | None]:
         """How each pose (N, 3) joins the lattice, or None where no junction was found.
 
@@ -297,10 +321,8 @@ class DriveLattice:
         if not self.reached:
             return out
         free_pose = self.free(poses)
-        tries = [
-            self.near_slots(p)[:JUNCTION_TRIES] if free_pose[i] else np.zeros(0, dtype=np.int64)
-            for i, p in enumerate(poses)
-        ]
+        near = self.near_slots_many(poses, JUNCTION_TRIES)
+        tries = [near[i] if free_pose[i] else np.zeros(0, dtype=np.int64) for i in range(len(poses))]
         for attempt in range(JUNCTION_TRIES):
             todo = [i for i in range(len(poses)) if out[i] is None and attempt < len(tries[i])]
             if not todo:

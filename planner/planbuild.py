@@ -103,7 +103,7 @@ def build_plan(
     robot, mission = scenario.robot, scenario.mission
     axis = mission.stroke_axis
     strict = ReachModel(robot, scenario.site.gravity, mission.force, safety=0.0)
-    exact = SiteModel(scenario, safety=0.0)
+    exact = site.with_safety(0.0)
     by_cand: dict[int, list[Piece]] = {}
     for p in pieces:
         by_cand.setdefault(p.cand, []).append(p)
