@@ -13,9 +13,9 @@ Per phase: APPROACH ``v_n = approach_speed`` and an in-plane correction onto the
 admittance + tangential loop; LIFTOFF ``v_n = −liftoff_speed``; RETRACT
 ``v_n = −retract_speed``; DONE, ABORTED zero; HOLD zero, except that a HOLD entered from SWEEP keeps
 the sweep's tangential motion for up to ``hold_glide`` (0.2 s) with ``v_n = 0`` (see below). At contact the
-admittance starts from the approach speed (bumpless) or, when that would make
-the force overshoot on a stiff contact, from ``ω_n (F_d − F)/k_eq`` (the
-fastest speed the critically damped force loop absorbs without overshoot). Leaving SWEEP pauses the
+admittance starts from the speed that settles the force with the least integral of its squared error,
+``2ηω_n (F_d − F)/k`` with ``k`` the stiffness the approach felt, or from the approach speed where that
+is lower (bumpless; :mod:`control.contact_entry`). Leaving SWEEP pauses the
 tangential reference; the next SWEEP (after a re-approach, or a HOLD longer than ``hold_glide``) restarts
 it, with its ramp, from where the tip was.
 
@@ -45,6 +45,7 @@ from control.admittance import NormalAdmittance
 from control.boom_damping import BoomDamping, DampingGains
 from control.boom_observer import BoomObserver
 from control.command import TaskCommand
+from control.contact_entry import TouchStiffness, entry_speed
 from control.errors import ControlError
 from control.extension_push import ExtensionPush, ExtensionPushGains
 from control.params import MissionParams
@@ -67,6 +68,11 @@ from control.tangential import TangentialGains, TangentialLoop
 
 #: the pad counts as felt on the face during an approach above this force (or the release level, if lower) [N]
 FELT_FORCE = 0.25
+#: the most the admittance's entry may make the force overshoot ``F_d`` at first contact [N] (half the
+#: first touch's allowance of 0.5 N: the knock of the impact comes on top)
+ENTRY_OVERSHOOT = 0.25
+#: the approach's measured contact stiffness is used within these multiples of the model's ``k_eq``
+TOUCH_STIFFNESS_RANGE = (0.5, 2.0)
 
 
 class StrokeController:
@@ -125,6 +131,9 @@ class StrokeController:
         self._tip_height: float | None = None  # [m] the latest vision estimate's height above the face
         self._v_touch = self.config.approach_speed  # [m/s] the approach speed in use
         self._felt: float | None = None  # [s] when the pad was first felt on the face in this approach
+        #: the last contact's entry: ``{"e0" [N], "k_eq", "k_touch" [N/m] (None: not measured)}``
+        self.entry: dict | None = None
+        self.touch = TouchStiffness(min(self.config.release_fraction * stroke.force, FELT_FORCE))
         self.pad_stiffness = float(pad_stiffness)
         self._v_ff = 0.0  # [m/s] the shear feedforward in the last command's v_n
         self._phase = self.machine.phase
@@ -245,6 +254,8 @@ class StrokeController:
         before = self.machine.phase
         n_events = len(self.machine.events)
         phase = self.machine.update(t, force, force_time, self._travel, sweep_done)
+        if before == APPROACH and self.machine.monitor.fresh:
+            self.touch.observe(t, self.machine.monitor.value, self._v_touch)
         if len(self.machine.events) != n_events:
             self._on_leave(t, before)
             self._on_enter(t, phase)
@@ -326,21 +337,22 @@ class StrokeController:
         )
 
     def _contact_speed(self, k_eq: float) -> float:
-        r"""Normal speed the admittance starts from at contact [m/s].
-
-        Bumpless (the approach speed) when the force loop can absorb it, else
-        slower. From ``e₀ = F_d − F > 0`` and ``ė₀ = −k_eq v₀`` the error of an
-        (over/critically) damped loop ``ë + 2ηω ė + ω² e = 0`` never crosses
-        zero iff the slow mode's amplitude is ``>= 0``, i.e. ``k_eq v₀ <= p_f e₀``
-        with the fast pole ``p_f = ω (η + √(η² − 1))`` (``ω`` at ``η = 1``). An
-        underdamped loop overshoots anyway; it gets the ``η = 1`` bound.
-        """
-        e0 = max(self.stroke.force - (self.machine.monitor.value or 0.0), 0.0)
+        r"""Normal speed the admittance starts from at contact [m/s]: the least settle error
+        (:func:`control.contact_entry.entry_speed`, ``v₀ = 2ηω e₀ / k``), never above the approach speed
+        (bumpless) nor with an overshoot above :data:`ENTRY_OVERSHOOT`; ``k`` is the stiffness the approach
+        felt (:class:`control.contact_entry.TouchStiffness`) within :data:`TOUCH_STIFFNESS_RANGE` of
+        ``k_eq``, or ``k_eq``."""
+        e0 = self.stroke.force - (self.machine.monitor.value or 0.0)
         if k_eq is None or not (math.isfinite(k_eq) and k_eq > 0):
             raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
-        eta = self.mission.damping_ratio
-        p_fast = self.mission.natural_frequency * (max(eta, 1.0) + math.sqrt(max(eta * eta - 1.0, 0.0)))
-        return min(self._v_touch, p_fast * e0 / k_eq)
+        k = k_eq
+        k_touch = self.touch.estimate()
+        if k_touch is not None:
+            lo, hi = TOUCH_STIFFNESS_RANGE
+            k = min(max(k_touch, lo * k_eq), hi * k_eq)
+        self.entry = {"e0": e0, "k_eq": k_eq, "k_touch": k_touch}
+        m = self.mission
+        return entry_speed(e0, k, m.natural_frequency, m.damping_ratio, self._v_touch, ENTRY_OVERSHOOT)
 
     def _soft(self, k_eq: float | None) -> bool:
         """The boom is soft along the normal here: ``G = C_nn k_ee = k_ee / k_eq − 1`` above
@@ -418,6 +430,7 @@ class StrokeController:
             self.push.reset()
         if phase == Phase.APPROACH:
             self._felt = None
+            self.touch.reset()
         if phase == Phase.SETTLE:  # from rest (after a HOLD); from APPROACH see _contact_speed
             self.admittance.reset(0.0)
         elif phase == Phase.SWEEP:

@@ -132,8 +132,11 @@ class FaceRig:
     def true_force(self) -> float:
         return self.k * max(self.tip[0] - self.face_x, 0.0)
 
-    def run(self, ctrl, t_max: float = 30.0):
-        """Drive ``ctrl`` until it finishes; returns arrays t, true force, phase, command, tip."""
+    def run(self, ctrl, t_max: float = 30.0, k_scheduled: float | None = None):
+        """Drive ``ctrl`` until it finishes; returns arrays t, true force, phase, command, tip.
+
+        ``k_scheduled``: the ``k_eq`` handed to the controller (default the true ``k``)."""
+        k_ctrl = self.k if k_scheduled is None else k_scheduled
         log = {"t": [], "f": [], "phase": [], "cmd": [], "tip": []}
         for i in range(int(t_max / self.dt)):
             t = i * self.dt
@@ -144,7 +147,7 @@ class FaceRig:
             if self.force_script is not None:
                 reading = self.force_script(t, reading)
             est = self.camera.tick(t, self.tip)
-            cmd = ctrl.step(t, reading[0], reading[1], self.k, *(est if est is not None else (None, None)))
+            cmd = ctrl.step(t, reading[0], reading[1], k_ctrl, *(est if est is not None else (None, None)))
             v_world = ctrl.frame.to_world(np.clip(cmd.vector, -self.v_clip, self.v_clip))
             ctrl.take_achieved(ctrl.frame.from_world(v_world))
             self.tip = self.tip + self.dt * v_world

@@ -8,7 +8,7 @@ from control_kit import FaceRig
 
 from control.errors import ControlError
 from control.phases import PHASE_NAMES, ContactPhaseMachine, Phase, PhaseConfig
-from control.stroke_controller import StrokeController
+from control.stroke_controller import ENTRY_OVERSHOOT, StrokeController
 from control.taskframe import TaskFrame
 
 NOMINAL = ["APPROACH>SETTLE", "SETTLE>SWEEP", "SWEEP>LIFTOFF", "LIFTOFF>DONE"]
@@ -57,7 +57,9 @@ def test_nominal_stroke(k):
     assert np.all(cmd[ph == Phase.APPROACH, 0] == ctrl.config.approach_speed)
     sweep = ph == Phase.SWEEP
     assert np.sqrt(np.mean((f[sweep] - 2.0) ** 2)) < 0.05  # [N] RMS while sweeping
-    assert np.max(f) < 2.0 + 0.05  # no overshoot at first contact, even at 2000 N/m
+    # the least-error entry overshoots by design (control.contact_entry: e0 e^-2 = 0.18 N here, capped at
+    # ENTRY_OVERSHOOT), plus the loop's one-tick delay; the first touch's allowance is F_d + 0.5 N
+    assert np.max(f) < 2.0 + ENTRY_OVERSHOOT + 0.05
     assert log["tip"][-1][2] == pytest.approx(1.3, abs=0.01)  # reached the end of the stroke
     assert f[-1] == 0.0 and np.all(cmd[ph == Phase.LIFTOFF, 0] < 0)
     assert len(ctrl.sweep_segments) == 1 and ctrl.sweep_segments[0]["s_end"] == pytest.approx(0.3, abs=0.01)
