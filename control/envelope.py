@@ -17,7 +17,12 @@ the settle, measured) and its sweep RMS ``r_s``:
 
 .. math::  RMS_{after}(L) = \sqrt{\frac{E_s + r_s^2\,L/v}{T_s + L/v}}
 
-(``T_s`` the cell's after-contact time outside the sweep, ``v`` the stroke speed). Targets (issue 12):
+(``T_s`` the cell's after-contact time outside the sweep, ``v`` the stroke speed). ``E_s`` has a floor:
+with the mission's force dynamics (``ω_n``, ``η``) and the contact detected at an error ``e₀`` the settle
+cannot have less than ``e₀²/(4ηω_n)`` (0.10 N²s for ``e₀`` 1.3 N at 4 rad/s; reached by the
+least-error entry of :mod:`control.contact_entry` where the approach is faster than ``2ηω_n e₀/k``, the
+1-5 m booms), so a stroke's after-contact RMS is at least ``sqrt(e₀²/(4ηω_n) / (T_s + L/v))``: 0.076 N
+for the benchtop's 17.9 s, 0.083 N for a 15 s cell. Targets (issue 12):
 at 2 N 0.1 N up to 5 m of extension and 0.15 N beyond; at the other forces ``max(0.05 F_d, 0.1 N)``.
 
 A query point (extension, pitch, face tilt, stroke direction, force, boom stiffness against the assumed
