@@ -125,7 +125,8 @@ class TouchStiffness:
 
     While approaching at a constant normal speed ``v`` the force rises at ``k v``: a least-squares line
     through the fresh readings since the force last rose above ``start`` (earlier ones are free flight
-    and the knock of the first touch) gives ``k``; a reading below ``start / 2`` starts it afresh.
+    and the knock of the first touch) gives ``k``; three readings in a row below ``start / 2`` (a bounce,
+    not the sensor's noise) start it afresh.
 
     Args:
         start: the force above which readings count [N].
@@ -144,14 +145,18 @@ class TouchStiffness:
         self._t0: float | None = None
         self._speed = 0.0
         self._speed_ok = True
+        self._low = 0  # readings in a row below start / 2
 
     def observe(self, t: float, force: float, speed: float) -> None:
         """One fresh reading ``force`` [N] at ``t`` [s], approaching at ``speed`` [m/s]."""
         if self._t0 is None and force < self.start:
             return
-        if force < 0.5 * self.start:  # back to free flight (a bounce): start again
-            self.reset()
+        if force < 0.5 * self.start:  # back to free flight (a bounce) when it stays there: start again
+            self._low += 1
+            if self._low >= 3:
+                self.reset()
             return
+        self._low = 0
         if self._t0 is None:
             self._t0, self._speed = t, speed
         elif abs(speed - self._speed) > 0.05 * abs(self._speed):

@@ -10,7 +10,12 @@ torque reserve over the boom's inertia), and the first touch is dominated by the
   the soft boom away along its bending direction, nearly freely; the pad left the face before the servo
   had wound the spring (9 m, 45-50°: 1-9 contact losses per stroke). The last ``touch_distance`` before
   the face, by the latest vision estimate (5 mm noise: 3 cm is six of it), is covered at ``touch_speed``
-  (5 mm/s), and once the pad is felt the speed ramps back up (``wind_ramp``);
+  (5 mm/s), and once the pad is felt the speed ramps back up (``wind_ramp``). Until the pad is felt the
+  touch speed is the pad's own (``true_touch_speed``): the servos also cancel the bending's velocity
+  along the normal (the observer's deflection rates). The in-air look leaves the long boom swinging (3
+  cm at 0.93 rad/s at 9.6 m) and that swing, not the servos, brought the pad in at 25 mm/s against 5-12
+  commanded: 9.6 m, 50°, vertical, downward, 15 contact losses, each 0.3-0.4 s after the impact (1.6 N)
+  had pushed the pad off while the wound spring still held nothing; with it, none;
 * **settle hold**: while settling, the normal push, mostly extension on such a boom, slides the pad along
   the face (13 cm at 9 m and 45°, over the face's top edge at the start of a downward stroke: contact
   lost); the servos take back a drift *backward* of the start point (and sideways; a drift forward is
@@ -48,6 +53,8 @@ class SoftContact:
             ramps back from ``touch_speed`` to the approach speed over this long [s]: on the soft boom
             the force needs centimetres of wind-up to reach the contact threshold (8 cm at 9 m, 57°:
             16 s at 5 mm/s), and once the impact has died out that can go faster.
+        true_touch_speed: until the pad is felt, add the bending's normal velocity (the observer's) to
+            the touch speed's command, so that the pad itself comes in at ``touch_speed``.
     """
 
     enabled: bool = True
@@ -57,6 +64,7 @@ class SoftContact:
     hold_gain: float = 2.0
     wind_ramp: float = 2.0
     touch_mode: float = 2.5
+    true_touch_speed: bool = True
 
     def __post_init__(self) -> None:
         for name in ("loop_gain", "touch_speed", "touch_distance", "hold_gain", "wind_ramp", "touch_mode"):

@@ -71,8 +71,9 @@ FELT_FORCE = 0.25
 #: the most the admittance's entry may make the force overshoot ``F_d`` at first contact [N] (half the
 #: first touch's allowance of 0.5 N: the knock of the impact comes on top)
 ENTRY_OVERSHOOT = 0.25
-#: the approach's measured contact stiffness is used within these multiples of the model's ``k_eq``
-TOUCH_STIFFNESS_RANGE = (0.5, 2.0)
+#: the approach's measured contact stiffness is used from this multiple of the model's ``k_eq`` up to the
+#: pad's own ``k_ee`` (a pad that sticks as it lands pins the bending: up to ``k_ee``, mechanism 5)
+TOUCH_STIFFNESS_MIN = 0.5
 
 
 class StrokeController:
@@ -337,21 +338,27 @@ class StrokeController:
         )
 
     def _contact_speed(self, k_eq: float) -> float:
-        r"""Normal speed the admittance starts from at contact [m/s]: the least settle error
+        r"""Normal speed the admittance starts from at contact [m/s].
+
+        With the stiffness the approach felt (:class:`control.contact_entry.TouchStiffness`, held between
+        :data:`TOUCH_STIFFNESS_MIN` ``k_eq`` and the pad's ``k_ee``): the least settle error
         (:func:`control.contact_entry.entry_speed`, ``v₀ = 2ηω e₀ / k``), never above the approach speed
-        (bumpless) nor with an overshoot above :data:`ENTRY_OVERSHOOT`; ``k`` is the stiffness the approach
-        felt (:class:`control.contact_entry.TouchStiffness`) within :data:`TOUCH_STIFFNESS_RANGE` of
-        ``k_eq``, or ``k_eq``."""
+        (bumpless) nor with an overshoot above :data:`ENTRY_OVERSHOOT`. Without it (a contact detected at
+        the knock of the impact, before the force had risen along the pad's spring: at 1 N the pad's
+        material damping alone reads 0.4 N at 20 mm/s) the true stiffness is not known (a pad that sticks
+        as it lands is up to ``k_ee``, three times ``k_eq`` at 5 m and 10°): the speed the critically
+        damped loop absorbs without overshoot, ``ω (η + √(η² − 1)) e₀ / k_eq``."""
         e0 = self.stroke.force - (self.machine.monitor.value or 0.0)
         if k_eq is None or not (math.isfinite(k_eq) and k_eq > 0):
             raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
-        k = k_eq
         k_touch = self.touch.estimate()
-        if k_touch is not None:
-            lo, hi = TOUCH_STIFFNESS_RANGE
-            k = min(max(k_touch, lo * k_eq), hi * k_eq)
         self.entry = {"e0": e0, "k_eq": k_eq, "k_touch": k_touch}
         m = self.mission
+        if k_touch is None:
+            eta = m.damping_ratio
+            p_fast = m.natural_frequency * (max(eta, 1.0) + math.sqrt(max(eta * eta - 1.0, 0.0)))
+            return min(self._v_touch, p_fast * max(e0, 0.0) / k_eq)
+        k = min(max(k_touch, TOUCH_STIFFNESS_MIN * k_eq), max(self.pad_stiffness, k_eq))
         return entry_speed(e0, k, m.natural_frequency, m.damping_ratio, self._v_touch, ENTRY_OVERSHOOT)
 
     def _soft(self, k_eq: float | None) -> bool:
@@ -373,8 +380,21 @@ class StrokeController:
         if soft.enabled and near and self._soft(k_eq) and self._slow_boom():
             ramp = 0.0 if self._felt is None else min(max((t - self._felt) / soft.wind_ramp, 0.0), 1.0)
             v = min(v, soft.touch_speed + ramp * (v - soft.touch_speed))
+            if self._felt is None and soft.true_touch_speed:
+                # the touch speed is the pad's, not the servos': the boom's own swing (0.03 m at 0.9
+                # rad/s after the in-air look) would otherwise bring the pad in at 25 mm/s
+                self._v_touch = v
+                return v + self._bending_normal_rate()
         self._v_touch = v
         return v
+
+    def _bending_normal_rate(self) -> float:
+        """``n·(J_c δ̇)`` [m/s]: the bending's velocity of the pad away from the face (the observer's
+        deflection rates); added to ``v_n`` it makes the servos cancel it."""
+        boom, n = self.boom, self.frame.n
+        (a0, a1, a2), (b0, b1, b2) = boom.jacobian()
+        ry, rp = boom.rate
+        return (ry * a0 + rp * b0) * n[0] + (ry * a1 + rp * b1) * n[1] + (ry * a2 + rp * b2) * n[2]
 
     def _slow_boom(self) -> bool:
         """The boom's free pitch bending mode is below :attr:`SoftContact.touch_mode` (a long boom)."""

@@ -61,7 +61,7 @@ def test_touch_stiffness_from_a_noisy_ramp():
             est.observe(t, f + rng.normal(0.0, 0.02), v)
         assert est.estimate() == pytest.approx(k, rel=0.15)
     est = TouchStiffness(0.2)
-    for i, f in enumerate((0.3, 0.5, 0.05, 0.3, 0.4)):
+    for i, f in enumerate((0.3, 0.5, 0.05, 0.04, 0.05, 0.3, 0.4)):
         est.observe(0.002 * i, f, 0.02)
     assert est.estimate() is None  # too few readings since the bounce
 
