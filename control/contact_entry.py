@@ -29,8 +29,9 @@ lasts ``T`` cannot read below ``sqrt(E_min / T)`` even with a perfect sweep: 0.0
 
 **The contact's stiffness** is taken from the force's rise during the last readings of the approach,
 at the constant approach speed (:class:`TouchStiffness`): the model's ``k_eq`` was 13 % above what the
-benchtop's boom gave (708 against 614 N/m) and 5-12 % below at 1-2 m; it is held within
-``[0.5, 2] k_eq``.
+benchtop's boom gave (708 against 614 N/m) and 5-12 % below at 1-2 m; the stroke controller holds it
+between ``0.5 k_eq`` and the pad's ``k_ee`` and, without one (a contact detected at the knock of the
+impact), enters at the no-overshoot speed ``ω e₀/k_eq`` instead.
 
 :func:`entry_speed` is ``min(v_touch, v₀*, v_cap)``: never faster than the approach itself (a speed step up
 is one the servos must follow from the impact on), and never with an overshoot above ``max_overshoot``
