@@ -13,9 +13,9 @@ Per phase: APPROACH ``v_n = approach_speed`` and an in-plane correction onto the
 admittance + tangential loop; LIFTOFF ``v_n = −liftoff_speed``; RETRACT
 ``v_n = −retract_speed``; DONE, ABORTED zero; HOLD zero, except that a HOLD entered from SWEEP keeps
 the sweep's tangential motion for up to ``hold_glide`` (0.2 s) with ``v_n = 0`` (see below). At contact the
-admittance starts from the approach speed (bumpless) or, when that would make
-the force overshoot on a stiff contact, from ``ω_n (F_d − F)/k_eq`` (the
-fastest speed the critically damped force loop absorbs without overshoot). Leaving SWEEP pauses the
+admittance starts from the speed that settles the force with the least integral of its squared error,
+``2ηω_n (F_d − F)/k`` with ``k`` the stiffness the approach felt, or from the approach speed where that
+is lower (bumpless; :mod:`control.contact_entry`). Leaving SWEEP pauses the
 tangential reference; the next SWEEP (after a re-approach, or a HOLD longer than ``hold_glide``) restarts
 it, with its ramp, from where the tip was.
 
@@ -45,6 +45,7 @@ from control.admittance import NormalAdmittance
 from control.boom_damping import BoomDamping, DampingGains
 from control.boom_observer import BoomObserver
 from control.command import TaskCommand
+from control.contact_entry import TouchStiffness, entry_speed
 from control.errors import ControlError
 from control.extension_push import ExtensionPush, ExtensionPushGains
 from control.params import MissionParams
@@ -67,6 +68,12 @@ from control.tangential import TangentialGains, TangentialLoop
 
 #: the pad counts as felt on the face during an approach above this force (or the release level, if lower) [N]
 FELT_FORCE = 0.25
+#: the most the admittance's entry may make the force overshoot ``F_d`` at first contact [N] (half the
+#: first touch's allowance of 0.5 N: the knock of the impact comes on top)
+ENTRY_OVERSHOOT = 0.25
+#: the approach's measured contact stiffness is used from this multiple of the model's ``k_eq`` up to the
+#: pad's own ``k_ee`` (a pad that sticks as it lands pins the bending: up to ``k_ee``, mechanism 5)
+TOUCH_STIFFNESS_MIN = 0.5
 
 
 class StrokeController:
@@ -125,6 +132,9 @@ class StrokeController:
         self._tip_height: float | None = None  # [m] the latest vision estimate's height above the face
         self._v_touch = self.config.approach_speed  # [m/s] the approach speed in use
         self._felt: float | None = None  # [s] when the pad was first felt on the face in this approach
+        #: the last contact's entry: ``{"e0" [N], "k_eq", "k_touch" [N/m] (None: not measured)}``
+        self.entry: dict | None = None
+        self.touch = TouchStiffness(min(self.config.release_fraction * stroke.force, FELT_FORCE))
         self.pad_stiffness = float(pad_stiffness)
         self._v_ff = 0.0  # [m/s] the shear feedforward in the last command's v_n
         self._phase = self.machine.phase
@@ -245,6 +255,8 @@ class StrokeController:
         before = self.machine.phase
         n_events = len(self.machine.events)
         phase = self.machine.update(t, force, force_time, self._travel, sweep_done)
+        if before == APPROACH and self.machine.monitor.fresh:
+            self.touch.observe(t, self.machine.monitor.value, self._v_touch)
         if len(self.machine.events) != n_events:
             self._on_leave(t, before)
             self._on_enter(t, phase)
@@ -328,19 +340,26 @@ class StrokeController:
     def _contact_speed(self, k_eq: float) -> float:
         r"""Normal speed the admittance starts from at contact [m/s].
 
-        Bumpless (the approach speed) when the force loop can absorb it, else
-        slower. From ``e₀ = F_d − F > 0`` and ``ė₀ = −k_eq v₀`` the error of an
-        (over/critically) damped loop ``ë + 2ηω ė + ω² e = 0`` never crosses
-        zero iff the slow mode's amplitude is ``>= 0``, i.e. ``k_eq v₀ <= p_f e₀``
-        with the fast pole ``p_f = ω (η + √(η² − 1))`` (``ω`` at ``η = 1``). An
-        underdamped loop overshoots anyway; it gets the ``η = 1`` bound.
-        """
-        e0 = max(self.stroke.force - (self.machine.monitor.value or 0.0), 0.0)
+        With the stiffness the approach felt (:class:`control.contact_entry.TouchStiffness`, held between
+        :data:`TOUCH_STIFFNESS_MIN` ``k_eq`` and the pad's ``k_ee``): the least settle error
+        (:func:`control.contact_entry.entry_speed`, ``v₀ = 2ηω e₀ / k``), never above the approach speed
+        (bumpless) nor with an overshoot above :data:`ENTRY_OVERSHOOT`. Without it (a contact detected at
+        the knock of the impact, before the force had risen along the pad's spring: at 1 N the pad's
+        material damping alone reads 0.4 N at 20 mm/s) the true stiffness is not known (a pad that sticks
+        as it lands is up to ``k_ee``, three times ``k_eq`` at 5 m and 10°): the speed the critically
+        damped loop absorbs without overshoot, ``ω (η + √(η² − 1)) e₀ / k_eq``."""
+        e0 = self.stroke.force - (self.machine.monitor.value or 0.0)
         if k_eq is None or not (math.isfinite(k_eq) and k_eq > 0):
             raise ControlError(f"k_eq must be finite and > 0 [N/m], got {k_eq!r}")
-        eta = self.mission.damping_ratio
-        p_fast = self.mission.natural_frequency * (max(eta, 1.0) + math.sqrt(max(eta * eta - 1.0, 0.0)))
-        return min(self._v_touch, p_fast * e0 / k_eq)
+        k_touch = self.touch.estimate()
+        self.entry = {"e0": e0, "k_eq": k_eq, "k_touch": k_touch}
+        m = self.mission
+        if k_touch is None:
+            eta = m.damping_ratio
+            p_fast = m.natural_frequency * (max(eta, 1.0) + math.sqrt(max(eta * eta - 1.0, 0.0)))
+            return min(self._v_touch, p_fast * max(e0, 0.0) / k_eq)
+        k = min(max(k_touch, TOUCH_STIFFNESS_MIN * k_eq), max(self.pad_stiffness, k_eq))
+        return entry_speed(e0, k, m.natural_frequency, m.damping_ratio, self._v_touch, ENTRY_OVERSHOOT)
 
     def _soft(self, k_eq: float | None) -> bool:
         """The boom is soft along the normal here: ``G = C_nn k_ee = k_ee / k_eq − 1`` above
@@ -361,8 +380,21 @@ class StrokeController:
         if soft.enabled and near and self._soft(k_eq) and self._slow_boom():
             ramp = 0.0 if self._felt is None else min(max((t - self._felt) / soft.wind_ramp, 0.0), 1.0)
             v = min(v, soft.touch_speed + ramp * (v - soft.touch_speed))
+            if self._felt is None and soft.true_touch_speed:
+                # the touch speed is the pad's, not the servos': the boom's own swing (0.03 m at 0.9
+                # rad/s after the in-air look) would otherwise bring the pad in at 25 mm/s
+                self._v_touch = v
+                return v + self._bending_normal_rate()
         self._v_touch = v
         return v
+
+    def _bending_normal_rate(self) -> float:
+        """``n·(J_c δ̇)`` [m/s]: the bending's velocity of the pad away from the face (the observer's
+        deflection rates); added to ``v_n`` it makes the servos cancel it."""
+        boom, n = self.boom, self.frame.n
+        (a0, a1, a2), (b0, b1, b2) = boom.jacobian()
+        ry, rp = boom.rate
+        return (ry * a0 + rp * b0) * n[0] + (ry * a1 + rp * b1) * n[1] + (ry * a2 + rp * b2) * n[2]
 
     def _slow_boom(self) -> bool:
         """The boom's free pitch bending mode is below :attr:`SoftContact.touch_mode` (a long boom)."""
@@ -418,6 +450,7 @@ class StrokeController:
             self.push.reset()
         if phase == Phase.APPROACH:
             self._felt = None
+            self.touch.reset()
         if phase == Phase.SETTLE:  # from rest (after a HOLD); from APPROACH see _contact_speed
             self.admittance.reset(0.0)
         elif phase == Phase.SWEEP:
