@@ -12,11 +12,15 @@ Usage::
 
     python benchmarks/plan_scaling.py                 # 10, 100, 1000, 10000 panels
     python benchmarks/plan_scaling.py --sizes 10 100 1000
+    python benchmarks/plan_scaling.py --sizes 1000 --no-bound --workers 1   # in one process
 
-Below each size's line: the wall and CPU seconds of every stage (a loaded machine reads high on the
-wall clock, not on the CPU) and the clearance checks' share of the planning time (the site model's
-queries: strokes, access moves, boom moves, envelopes). The last line is
-``plan_scaling panels=1000 seconds=S clearance_share=F``.
+``--workers N`` (default: the usable CPUs, at most 4, as ``lunarsweep plan``) sets the processes of the
+stages that split by panel, pose, leg or stance (:mod:`planner.parallel`). Below each size's line: the
+worker count, the wall and CPU seconds of every stage (the CPU of this process: the workers' is not
+in it; a loaded machine reads high on the wall clock, not on the CPU) and the clearance checks' share
+of the planning time (the site model's queries: strokes, access moves, boom moves, envelopes; with
+workers, summed over the processes). The last line is
+``plan_scaling panels=1000 seconds=S clearance_share=F workers=N``.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from planner.fieldgen import benchmark_field  # noqa: E402
+from planner.parallel import default_workers  # noqa: E402
 from planner.plan import last_plan_info, plan_scenario  # noqa: E402
 
 
@@ -37,7 +42,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000, 10000],
                     help="field sizes in panels, e.g. --sizes 10 100 1000")
     ap.add_argument("--no-bound", action="store_true", help="skip the set-cover lower bound of large fields")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="planner processes (default: the usable CPUs, at most 4; 1: in one process)")
     args = ap.parse_args(argv)
+    workers = default_workers() if args.workers is None else max(1, args.workers)
     rows = []
     share: dict[int, float] = {}
     header = (f"{'panels':>7} {'stances':>7} {'bound':>6} {'gap%':>6} {'strokes':>8} {'coverage':>9} "
@@ -47,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"plan_scaling: planning {n} panels ...", file=sys.stderr, flush=True)
         t0 = time.perf_counter()
         plan = plan_scenario(sc, seed=0, progress=lambda m: print(f"  {m}", file=sys.stderr, flush=True),
-                             with_bound=not args.no_bound)
+                             with_bound=not args.no_bound, workers=workers)
         info = last_plan_info()
         seconds = time.perf_counter() - t0 - info["bound_seconds"]  # the bound is not part of planning
         s = plan["summary"]
@@ -62,11 +70,13 @@ def main(argv: list[str] | None = None) -> int:
         wall, cpu = info["seconds"], info["cpu_seconds"]
         clear = float(info.get("clearance_seconds", 0.0))
         share[n] = clear / max(seconds, 1e-9)
-        print(f"{'':>7} stages [s wall / cpu]: " + ", ".join(f"{k} {wall[k]:.1f}/{cpu[k]:.1f}" for k in wall)
+        stages = ", ".join(f"{k} {wall[k]:.1f}/{cpu[k]:.1f}" for k in wall)
+        print(f"{'':>7} workers {workers}, stages [s wall / cpu]: " + stages
               + f"; clearance checks {clear:.1f} s = {100 * share[n]:.0f} % of the planning time", flush=True)
     for n, seconds in rows:
         if n == 1000:
-            print(f"plan_scaling panels=1000 seconds={seconds:.2f} clearance_share={share[n]:.2f}")
+            print(f"plan_scaling panels=1000 seconds={seconds:.2f} clearance_share={share[n]:.2f} "
+                  f"workers={workers}")
     return 0
 
 

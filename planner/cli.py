@@ -95,13 +95,32 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
         default=0,
         help="seed of every random choice (default 0): same scenario and seed, same plan; e.g. --seed 3",
     )
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help="processes for the stages that split by panel, stance or leg (default: the usable CPUs, at "
+        "most 4; 1 plans in one process); the plan does not depend on it, e.g. --workers 2",
+    )
     p.set_defaults(func=_cmd_plan)
+
+
+def _workers(text: str) -> int:
+    """``--workers``: a whole number of at least 1 (argparse reports anything else, exit 2)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, got {text!r}")
+    return n
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from planner.plan import plan_command
 
-    return plan_command(args.scenario, args.out, seed=args.seed)
+    return plan_command(args.scenario, args.out, seed=args.seed, workers=args.workers)
 
 
 # --------------------------------------------------------------------------- simulate, demo, campaign

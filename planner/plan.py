@@ -28,6 +28,7 @@ from planner.drives import DriveError, plan_drive
 from planner.field import Scenario
 from planner.lattice import DriveLattice, Junction
 from planner.order import order_stances
+from planner.parallel import WorkerError, map_slices, ordered_map, resolve_workers
 from planner.planbuild import NoPlanError, build_plan
 from planner.planfile import dumps_plan, rnd, write_plan
 from planner.reach import ReachModel
@@ -44,6 +45,10 @@ EXACT_PANELS = 30
 TILE_SMALL, TILE_LARGE, TILE_SMALL_ROWS = 20.0, 12.0, 3000
 #: at most this many faces get second-round (dense) stance candidates; beyond, the first round stands
 DENSE_MAX_PANELS = 40
+#: fewer legs than this are driven in process
+DRIVE_MIN_LEGS = 20
+#: fewer poses than this join the lattice in process (forking costs more than it saves)
+CONNECT_MIN_POSES = 2000
 
 
 class _Timer:
@@ -74,7 +79,7 @@ def _key(pose: np.ndarray) -> tuple:
 
 
 def _drivable(poses: np.ndarray, checker, lattice: DriveLattice, start: np.ndarray, junction: dict,
-              timer: _Timer) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              timer: _Timer, workers: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """De-duplicated candidate poses and their ``free`` and ``drivable`` masks.
 
     Junctions to the lattice (:meth:`planner.lattice.DriveLattice.connect`) are found for the free poses
@@ -90,14 +95,18 @@ def _drivable(poses: np.ndarray, checker, lattice: DriveLattice, start: np.ndarr
         for i in at_start:
             junction[_key(poses[i])] = lattice.start_junction()
         rest = [i for i in todo if i not in at_start]
-        for i, j in zip(rest, lattice.connect(poses[rest]) if rest else [], strict=True):
+        rest_poses = poses[rest]
+        joined = map_slices(lambda a, b: lattice.connect(rest_poses[a:b]), len(rest), workers,
+                            min_items=CONNECT_MIN_POSES)
+        for i, j in zip(rest, joined, strict=True):
             junction[_key(poses[i])] = j
     drivable = np.array([bool(free[i]) and junction.get(_key(p)) is not None for i, p in enumerate(poses)])
     return poses, free, drivable
 
 
 def plan_scenario(scenario: Scenario, seed: int = 0,
-                  progress: Callable[[str], None] | None = None, *, with_bound: bool = False) -> dict:
+                  progress: Callable[[str], None] | None = None, *, with_bound: bool = False,
+                  workers: int | None = 1) -> dict:
     """Plan a scenario and return the plan (``spec/plan.md``) as a JSON-ready dict.
 
     Args:
@@ -107,11 +116,15 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         with_bound: on fields solved heuristically (more than :data:`EXACT_PANELS`
             panels), also compute a lower bound on the stance count (LP relaxation or
             Lagrangian), reported through ``progress`` and :func:`last_plan_info`.
+        workers: processes for the stages that split by panel, pose, leg or stance (reach table,
+            lattice junctions, drives, plan build; :mod:`planner.parallel`); 1 plans in this process,
+            None takes :func:`planner.parallel.default_workers`. The plan does not depend on it.
 
     Raises:
         NoPlanError: nothing can be cleaned, or no stance can be driven to.
     """
     t0 = time.perf_counter()
+    workers = resolve_workers(workers)
     say = progress or (lambda _msg: None)
     robot, mission, site = scenario.robot, scenario.mission, scenario.site
     n_panels = len(scenario.panels)
@@ -131,7 +144,7 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     junction: dict[tuple, Junction] = {}
     # drivability before reachability and the set cover: a candidate is evaluated (and offered) only with
     # a checked drive from the start (the same drive reversed brings the rover back)
-    all_poses, free, drivable = _drivable(poses, checker, lattice, start, junction, timer)
+    all_poses, free, drivable = _drivable(poses, checker, lattice, start, junction, timer, workers)
     start_txt = tuple(round(v, 3) for v in site.start)
     if not drivable.any():
         raise NoPlanError(
@@ -144,7 +157,8 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
         say(f"stances: {int(free.sum())}/{len(all_poses)} candidate poses are collision-free, "
             f"{len(fposes)} can be driven to; {len(lanes)} strokes on {n_panels} panels")
     with timer("reach"):
-        table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
+        table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model,
+                                  workers=workers)
     # second round: faces with a lane no first-round stance reaches whole get dense candidates
     # (oblique approaches, more headings, finer distances)
     whole = np.zeros(len(lanes), dtype=bool)
@@ -153,14 +167,15 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     if short and len(short) <= DENSE_MAX_PANELS:
         extra, _ = generate_candidates(scenario, short, dense=True)
         all_poses, free, drivable = _drivable(
-            np.vstack([all_poses, extra]), checker, lattice, start, junction, timer
+            np.vstack([all_poses, extra]), checker, lattice, start, junction, timer, workers
         )
         fposes = all_poses[drivable]
         if loud:
             say(f"stances: {len(short)} faces not reached whole, {len(fposes)} drivable candidates "
                 "with dense ones")
         with timer("reach"):
-            table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model)
+            table = build_reach_table(scenario, lanes, fposes, model, say if loud else None, site=site_model,
+                                  workers=workers)
     banned: set[int] = set()  # (every candidate of the table can be driven to)
     # tie-breaker between minimum covers: the smallest stability margin over what a candidate reaches
     preference = np.full(len(fposes), 0.0)
@@ -209,23 +224,27 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
     legs = [(-1, seq[0])] + list(zip(seq[:-1], seq[1:], strict=True))
     if mission.return_to_start:
         legs.append((seq[-1], -1))
-    drives = []
     with timer("drives"):
-        for li, (a, b) in enumerate(legs):
+        def drive(leg: tuple[int, int]):
+            a, b = leg
             pa = start if a < 0 else fposes[a]
             pb = start if b < 0 else fposes[b]
             ja = lattice.start_junction() if a < 0 else junction[_key(fposes[a])]
             jb = lattice.start_junction() if b < 0 else junction[_key(fposes[b])]
             try:
-                drives.append(plan_drive(pa, pb, checker, robot, site.bounds, seed,
-                                         fallback=lattice.leg(ja, jb)))
+                return plan_drive(pa, pb, checker, robot, site.bounds, seed, fallback=lattice.leg(ja, jb))
             except DriveError as exc:  # the lattice's own path failed its re-check: a bug
                 raise NoPlanError(f"internal check failed: {exc}; this is a planner bug, please report it "
                                   "with the scenario") from exc
+
+        def leg_done(li: int) -> None:
             if loud and (li % max(1, len(legs) // 10) == 0):
                 say(f"drives: leg {li + 1}/{len(legs)}")
+
+        drives = ordered_map(drive, legs, workers, min_items=DRIVE_MIN_LEGS, on_result=leg_done)
     with timer("build"):
-        plan = build_plan(scenario, lanes, table, fposes, seq, pieces, drives, legs, checker, site_model)
+        plan = build_plan(scenario, lanes, table, fposes, seq, pieces, drives, legs, checker, site_model,
+                          workers=workers)
         plan["uncovered"] = explain_uncovered(scenario, lanes, table, plan.pop("_pieces_kept"), all_poses,
                                               free, drivable, model, covered=plan.pop("_covered"),
                                               site=site_model)
@@ -240,7 +259,7 @@ def plan_scenario(scenario: Scenario, seed: int = 0,
                  "bound_seconds": bound_seconds, "cover_matrix": mat, "seconds": dict(timer.seconds),
                  "cpu_seconds": dict(timer.cpu),
                  "clearance_seconds": site_model.stats["seconds"], "drivable": int(drivable.sum()),
-                 "free": int(free.sum()), "lattice_states": lattice.reached,
+                 "free": int(free.sum()), "lattice_states": lattice.reached, "workers": workers,
                  "reach_whole_pairs": table.reach_whole, "clear_whole_pairs": len(table.whole_cand)}
     _LAST_INFO.clear()
     _LAST_INFO.update(plan_info)
@@ -259,10 +278,13 @@ def last_plan_info() -> dict[str, object]:
     return dict(_LAST_INFO)
 
 
-def plan_command(scenario_path: str | Path, outdir: str | Path, seed: int = 0) -> int:
-    """``lunarsweep plan SCENARIO -o DIR``: exit 0 (plan written), 1 (no plan possible), 2 (bad input).
+def plan_command(scenario_path: str | Path, outdir: str | Path, seed: int = 0,
+                 workers: int | None = None) -> int:
+    """``lunarsweep plan SCENARIO -o DIR``: exit 0 (plan written), 1 (no plan possible or a worker
+    process died), 2 (bad input).
 
     Messages go to stderr (progress for large fields, errors); the paths written go to stdout.
+    ``workers``: as :func:`plan_scenario`'s, None taking :func:`planner.parallel.default_workers`.
     """
     from planner.scenario import load_scenario
 
@@ -275,9 +297,12 @@ def plan_command(scenario_path: str | Path, outdir: str | Path, seed: int = 0) -
         err(str(exc))
         return 2
     try:
-        plan = plan_scenario(scenario, seed=seed, progress=lambda m: err(f"plan: {m}"))
+        plan = plan_scenario(scenario, seed=seed, progress=lambda m: err(f"plan: {m}"), workers=workers)
     except NoPlanError as exc:
         err(f"no plan: {exc}")
+        return 1
+    except WorkerError as exc:
+        err(f"plan: {exc}")
         return 1
     try:
         paths = write_plan(plan, scenario, outdir)

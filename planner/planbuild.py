@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from planner.clearance import SiteModel
 from planner.collision import FootprintChecker
 from planner.coverage import SAMPLE_STEP, coverage_areas, face_point, stroke_rect
 from planner.field import Scenario
+from planner.parallel import ordered_map
 from planner.planfile import DECIMALS, FORMAT, clean_number, make_ids, rnd
 from planner.reach import ReachModel
 from planner.reachtable import ReachTable
@@ -29,6 +31,34 @@ from wbc.kinematics import inverse, wrap_angle
 
 #: spacing of the final per-stroke verification [m]
 VERIFY_STEP = 0.01
+#: fewer stances than this are built in process (forking costs more than it saves)
+BUILD_MIN_STANCES = 20
+
+
+@dataclass
+class _StancePart:
+    """One stance's share of the plan: its pose, kept strokes (without ids), their pieces, pad
+    rectangles by panel, timing rows, smallest margin, dropped count, ``(sweep, deploy)`` times
+    [s] (a message where a boom move has no clear way; None when not timed)."""
+
+    pose: np.ndarray
+    strokes: list
+    kept: list
+    rects: list
+    rows: list
+    margin: float
+    dropped: int
+    times: tuple[float, float] | str | None
+    first_deploy: bool = False
+
+
+def _times(rows: list, robot, pose: np.ndarray, site: SiteModel, first_deploy: bool
+           ) -> tuple[float, float] | str:
+    """:func:`planner.timing.stance_times` of one stance, or the message of its :class:`BoomPathError`."""
+    try:
+        return stance_times(rows, robot, pose, site, first_deploy=first_deploy)
+    except BoomPathError as exc:
+        return str(exc)
 
 
 class NoPlanError(LunarsweepError):
@@ -84,6 +114,7 @@ def build_plan(
     legs,
     checker: FootprintChecker,
     site: SiteModel,
+    workers: int | None = 1,
 ) -> dict:
     """The plan dict (``spec/plan.md``) of the chosen stances in tour order, verified from its own numbers.
 
@@ -96,6 +127,7 @@ def build_plan(
         seq: the chosen candidates (``fposes`` indices) in tour order; ``pieces`` their strokes;
         drives, legs: the drive paths and the ``(from, to)`` candidate indices (-1: start) of each leg.
         checker: the footprint checker; site: the collision model.
+        workers: processes re-checking and timing the stances (:func:`planner.parallel.ordered_map`).
 
     Raises:
         NoPlanError: an internal check failed (a planner bug).
@@ -123,22 +155,15 @@ def build_plan(
             p[-1, :] = start
         cur_yaw = float(p[-1, 2])
         paths.append(p)
-    n_st = len(seq)
-    stance_ids = make_ids("S", n_st, 3)
+    stance_ids = make_ids("S", len(seq), 3)
     sid = {c: stance_ids[i] for i, c in enumerate(seq)}
-    stances, strokes = [], []
-    kept: list[Piece] = []
-    covered_rects: dict[int, list] = {}
-    timing_rows = []
-    n_strokes_total = len(pieces)
-    stroke_ids = make_ids("K", n_strokes_total, 4)
-    kidx = 0
-    min_margin_all = math.inf
-    dropped = 0
-    for c in seq:
+    lo, hi = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+
+    def stance_part(item: tuple[int, int]) -> _StancePart:
+        """Stance ``seq[i] = c``: its strokes re-checked from the rounded numbers, and its times."""
+        i, c = item
         pose = np.array([rnd(v) for v in stance_pose[c]])
         ordered = order_strokes(scenario, lanes, table, pose, by_cand[c])
-        ids_here, margin_here, rows_here = [], math.inf, []
         geo = []
         for p, rev in ordered:
             ln = lanes[p.lane]
@@ -160,7 +185,7 @@ def build_plan(
         )
         ends = np.cumsum(counts)
         clear_ok = _clear_from_numbers(scenario, exact, pose, geo)
-        lo, hi = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+        part = _StancePart(pose, [], [], [], [], math.inf, 0, None)
         for gi, (p, ln, panel, pa, pb) in enumerate(geo):
             sl = slice(ends[gi] - counts[gi], ends[gi])
             code, m = code_all[sl], m_all[sl]
@@ -175,23 +200,17 @@ def build_plan(
                 or np.any(q1 > hi)
                 or not clear_ok[gi]
             ):
-                dropped += 1
+                part.dropped += 1
                 continue
-            kid = stroke_ids[kidx]
-            kidx += 1
-            mm = float(np.min(m))
-            margin_here = min(margin_here, mm)
-            ids_here.append(kid)
-            kept.append(p)
+            part.margin = min(part.margin, float(np.min(m)))
+            part.kept.append(p)
             # areas from the exact lane geometry: rounding the file's numbers (<= 5e-7 m) must not
             # open slivers between strokes that abut (overlap 0) or at split points
             s = table.params[p.lane]
-            covered_rects.setdefault(ln.panel, []).append(
-                stroke_rect(panel, axis, robot.pad_width, ln.offset, s[p.k0], s[p.k1])
-            )
-            strokes.append(
+            rect = stroke_rect(panel, axis, robot.pad_width, ln.offset, s[p.k0], s[p.k1])
+            part.rects.append((ln.panel, rect))
+            part.strokes.append(
                 {
-                    "id": kid,
                     "panel": panel.id,
                     "stance": sid[c],
                     "start": pa.tolist(),
@@ -203,7 +222,7 @@ def build_plan(
                     "q_end": q1.tolist(),
                 }
             )
-            rows_here.append(
+            part.rows.append(
                 (
                     length,
                     mission.sweep_speed,
@@ -214,22 +233,45 @@ def build_plan(
                     standoff_joints(pose, pb, panel.normal, robot),
                 )
             )
-        if not ids_here:
-            continue
-        min_margin_all = min(min_margin_all, margin_here)
-        stances.append(
-            {
-                "id": sid[c],
-                "pose": {"x": rnd(pose[0]), "y": rnd(pose[1]), "yaw": rnd(pose[2])},
-                "strokes": ids_here,
-                "min_stability_margin": rnd(margin_here),
-            }
-        )
-        timing_rows.append((pose, rows_here))
+        if part.rows and not part.dropped:
+            # every boom move of the stance (the first stance has the mission's first deploy)
+            part.first_deploy = i == 0
+            part.times = _times(part.rows, robot, pose, site, part.first_deploy)
+        return part
+
+    parts = ordered_map(stance_part, list(enumerate(seq)), workers, min_items=BUILD_MIN_STANCES,
+                        stats=site.stats)
+    stances, strokes = [], []
+    kept: list[Piece] = []
+    covered_rects: dict[int, list] = {}
+    stroke_ids = make_ids("K", len(pieces), 4)
+    kidx = 0
+    min_margin_all = math.inf
+    dropped = sum(part.dropped for part in parts)
     if dropped:
         raise NoPlanError(
             f"internal check failed: {dropped} strokes did not pass the 1 cm and clearance re-check; "
             "this is a planner bug, please report it with the scenario"
+        )
+    for c, part in zip(seq, parts, strict=True):
+        if not part.strokes:
+            continue
+        ids_here = stroke_ids[kidx : kidx + len(part.strokes)]
+        kidx += len(part.strokes)
+        for kid, st in zip(ids_here, part.strokes, strict=True):
+            strokes.append({"id": kid, **st})
+        kept.extend(part.kept)
+        for k, rect in part.rects:
+            covered_rects.setdefault(k, []).append(rect)
+        min_margin_all = min(min_margin_all, part.margin)
+        pose = part.pose
+        stances.append(
+            {
+                "id": sid[c],
+                "pose": {"x": rnd(pose[0]), "y": rnd(pose[1]), "yaw": rnd(pose[2])},
+                "strokes": list(ids_here),
+                "min_stability_margin": rnd(part.margin),
+            }
         )
     # drives (paths rounded; endpoints are exactly the rounded stance / start numbers)
     drive_out = []
@@ -264,15 +306,20 @@ def build_plan(
         twice += two
     sweep = 0.0
     deploy = 0.0
-    for i, (pose, rows) in enumerate(timing_rows):
-        try:
-            s_t, d_t = stance_times(rows, robot, pose, site, first_deploy=i == 0)
-        except BoomPathError as exc:
+    first = True
+    for part in parts:
+        if not part.rows:
+            continue
+        if first != part.first_deploy:  # (a stance before it kept no stroke: timed here, as it counts)
+            part.times = _times(part.rows, robot, part.pose, site, first)
+        first = False
+        if isinstance(part.times, str):
             raise NoPlanError(
-                f"internal check failed: {exc}; this is a planner bug, please report it with the scenario"
-            ) from exc
-        sweep += s_t
-        deploy += d_t
+                f"internal check failed: {part.times}; this is a planner bug, please report it with the "
+                "scenario"
+            )
+        sweep += part.times[0]
+        deploy += part.times[1]
     drive_time = drive_len / robot.max_speed
     summary = {
         "panels": len(scenario.panels),
