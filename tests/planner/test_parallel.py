@@ -139,3 +139,18 @@ def test_in_process_while_another_thread_runs():
         stop.set()
         t.join()
     assert set(out) == {os.getpid()}  # a fork could copy a lock the other thread holds: not forked
+
+
+def test_cli_reports_a_dead_worker(monkeypatch, tmp_path, capsys):
+    import planner.plan as plan_mod
+
+    msg = "a planner worker process (pid 1) was killed by signal 9 while working on items 0-9"
+
+    def dies(*_a, **_k):
+        raise WorkerError(msg)
+
+    monkeypatch.setattr(plan_mod, "plan_scenario", dies)
+    rc = plan_mod.plan_command("scenarios/vsat_pair.yaml", tmp_path / "out", workers=2)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1
+    assert err == [f"plan: {msg}"]
