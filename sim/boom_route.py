@@ -46,11 +46,16 @@ def _backed_out(q: np.ndarray, robot: RobotParams) -> np.ndarray | None:
     return np.array([q[0], q[1], max(lo, q[2] - BACK_OUT)])
 
 
-def _from_reference(base_pose, q_from: np.ndarray, route, scenario) -> list[np.ndarray] | None:
-    """``route`` (waypoints planned from a nearby reference, its end last) when the moves along it from
-    ``q_from`` are clear, else None."""
+def _from_reference(base_pose, q_from: np.ndarray, q_ref, plan_from, scenario) -> list[np.ndarray] | None:
+    """The route ``plan_from(q_ref)`` (planned from the reference, its end last) when the moves along it
+    from ``q_from`` are clear; None without a reference, when it has no route, or when not clear."""
+    if q_ref is None:
+        return None
+    try:
+        wps = [np.asarray(w, dtype=float) for w in plan_from(q_ref)]
+    except BoomPathError:
+        return None
     model = site_model(scenario)
-    wps = [np.asarray(w, dtype=float) for w in route]
     ends = [q_from, wps[-1]]
     chk = MoveChecker(model, base_pose, own_panels(model, base_pose, ends), ends=ends)
     return wps if chk.path_clear(q_from, wps) else None
@@ -71,14 +76,10 @@ def boom_route(
         q_ref: the servo joints the plan routed this move from (see the module's docstring), or None.
     """
     qa = np.asarray(q_from, dtype=float)
-    if q_ref is not None:
-        try:
-            route = boom_waypoints(base_pose, q_ref, q_to, scenario)
-            planned = _from_reference(base_pose, qa, route, scenario)
-        except BoomPathError:
-            planned = None
-        if planned is not None:
-            return planned
+    planned = _from_reference(base_pose, qa, q_ref, lambda q: boom_waypoints(base_pose, q, q_to, scenario),
+                              scenario)
+    if planned is not None:
+        return planned
     try:
         return [np.asarray(w, dtype=float) for w in boom_waypoints(base_pose, qa, q_to, scenario)]
     except BoomPathError:
@@ -107,14 +108,10 @@ def stow_route(
         :func:`boom_route`.
     """
     q0 = np.asarray(q_from, dtype=float)
-    if q_ref is not None:
-        try:
-            route = stow_waypoints(q_ref, robot, base_pose, scenario)
-            planned = _from_reference(base_pose, q0, route, scenario)
-        except BoomPathError:
-            planned = None
-        if planned is not None:
-            return planned, True
+    planned = _from_reference(base_pose, q0, q_ref, lambda q: stow_waypoints(q, robot, base_pose, scenario),
+                              scenario)
+    if planned is not None:
+        return planned, True
     try:
         return [np.asarray(w, dtype=float) for w in stow_waypoints(q0, robot, base_pose, scenario)], True
     except BoomPathError:
